@@ -1,0 +1,117 @@
+//! The one error type of the crate: what was wrong, with the valid range.
+
+use thiserror::Error;
+
+/// Why a contact parameter or a pair of bodies was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ContactError {
+    /// A parameter is NaN, infinite or outside its domain.
+    #[error("{parameter} = {value}: must be {valid}")]
+    OutOfRange {
+        /// Name of the parameter as it appears in the API and in RON specs.
+        parameter: &'static str,
+        /// The value that was given.
+        value: f64,
+        /// The valid range, in words (e.g. "finite and > 0").
+        valid: &'static str,
+    },
+    /// Both bodies of a pair are fixed: no mass can respond to the force.
+    #[error("both bodies are fixed (infinite mass): a contact needs at least one mobile body")]
+    BothFixed,
+    /// The two centres coincide, so the contact normal is undefined.
+    #[error("the two sphere centres coincide: the contact normal is undefined")]
+    CoincidentCentres,
+    /// A vector that must be finite (and non-zero where it is a direction) was not.
+    #[error("{parameter} = {value:?}: must be {valid}")]
+    BadVector {
+        /// Name of the vector parameter.
+        parameter: &'static str,
+        /// The vector that was given, as `[x, y, z]`.
+        value: [f64; 3],
+        /// What the vector must be.
+        valid: &'static str,
+    },
+    /// The law specification combines axes that no named law offers.
+    #[error(
+        "no contact law combines normal = {normal}, tangential = {tangential}, rolling = {rolling}; offered: {offered}"
+    )]
+    UnsupportedCombination {
+        /// The normal model named in the spec.
+        normal: &'static str,
+        /// The tangential model named in the spec.
+        tangential: &'static str,
+        /// The rolling model named in the spec.
+        rolling: &'static str,
+        /// The combinations that exist.
+        offered: &'static str,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = ContactError> = std::result::Result<T, E>;
+
+const FINITE_POSITIVE: &str = "finite and > 0";
+const FINITE_NON_NEGATIVE: &str = "finite and >= 0";
+
+/// `value` must be finite and strictly positive.
+pub(crate) fn positive(parameter: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ContactError::OutOfRange {
+            parameter,
+            value,
+            valid: FINITE_POSITIVE,
+        })
+    }
+}
+
+/// `value` must be finite and not negative.
+pub(crate) fn non_negative(parameter: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ContactError::OutOfRange {
+            parameter,
+            value,
+            valid: FINITE_NON_NEGATIVE,
+        })
+    }
+}
+
+/// `value` must lie in `[lo, hi]` (`lo_open`/`hi_open` exclude the ends); `valid` names the range.
+pub(crate) fn within(
+    parameter: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+    hi_open: bool,
+    valid: &'static str,
+) -> Result<f64> {
+    let above = if lo_open { value > lo } else { value >= lo };
+    let below = if hi_open { value < hi } else { value <= hi };
+    if value.is_finite() && above && below {
+        Ok(value)
+    } else {
+        Err(ContactError::OutOfRange {
+            parameter,
+            value,
+            valid,
+        })
+    }
+}
+
+/// A vector must be finite in every component.
+pub(crate) fn finite_vec(parameter: &'static str, v: glam::DVec3) -> Result<glam::DVec3> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ContactError::BadVector {
+            parameter,
+            value: v.to_array(),
+            valid: "finite in every component",
+        })
+    }
+}

@@ -1,0 +1,334 @@
+//! Tangential (friction) laws: none, a linear Coulomb-capped spring (PFC), and Mindlin.
+
+use glam::DVec3;
+
+use crate::error::{Result, non_negative, positive};
+use crate::kinematics::Kinematics;
+use crate::normal::{FixedPartnerMass, NormalForce};
+
+/// What a tangential law returns for one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TangentialForce {
+    /// Tangential force on body 1 (N), in the tangent plane.
+    pub force: DVec3,
+    /// Whether the Coulomb slider is slipping this step.
+    pub sliding: bool,
+    /// Energy taken out by the slider in this step (J).
+    pub friction_dissipated: f64,
+    /// Energy taken out by the shear dashpot in this step (J).
+    pub damping_dissipated: f64,
+    /// The shear dashpot's part of `force` (N).
+    pub viscous: DVec3,
+}
+
+/// A tangential contact law.
+pub trait TangentialModel: Clone + std::fmt::Debug + Send + Sync + 'static {
+    /// Per-contact history; `()` for a law without one.
+    type State: Copy + Default + std::fmt::Debug + PartialEq + Send + Sync + 'static;
+    /// Short name used in messages and specs.
+    const NAME: &'static str;
+    /// `false` only for the "off" law: the composed law then skips all tangential work.
+    const ACTIVE: bool = true;
+    /// Tangential force for this step, given the normal law's output.
+    fn force(
+        &self,
+        kin: &Kinematics,
+        normal: &NormalForce,
+        state: &mut Self::State,
+        dt: f64,
+    ) -> TangentialForce;
+    /// Elastic energy stored in the tangential spring (J).
+    fn stored_energy(&self, kin: &Kinematics, normal: &NormalForce, state: &Self::State) -> f64;
+}
+
+/// No tangential force, no history, no code on the hot path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct NoFriction;
+
+impl TangentialModel for NoFriction {
+    type State = ();
+    const NAME: &'static str = "none";
+    const ACTIVE: bool = false;
+
+    #[inline(always)]
+    fn force(&self, _: &Kinematics, _: &NormalForce, _: &mut (), _: f64) -> TangentialForce {
+        TangentialForce::default()
+    }
+
+    #[inline(always)]
+    fn stored_energy(&self, _: &Kinematics, _: &NormalForce, _: &()) -> f64 {
+        0.0
+    }
+}
+
+/// Carries a history vector (a shear displacement or a rolling angle) into the current tangent
+/// plane: project it onto the plane normal to `n`, turn it about `n` by `twist` (rad), and keep its
+/// length (Cundall–Strack; PFC3D rotates the shear force the same way each step).
+#[inline]
+pub fn rotate_history(history: DVec3, normal: DVec3, twist: f64) -> DVec3 {
+    let length2 = history.length_squared();
+    if length2 == 0.0 {
+        return history;
+    }
+    let projected = history - history.dot(normal) * normal;
+    // First-order turn about n; the rescale below keeps the length exactly.
+    let turned = projected + twist * normal.cross(projected);
+    let turned2 = turned.length_squared();
+    if turned2 == 0.0 {
+        DVec3::ZERO
+    } else {
+        turned * (length2 / turned2).sqrt()
+    }
+}
+
+/// An elastic spring in series with a Coulomb slider, and a dashpot in parallel: the shared core of
+/// the tangential laws and of rolling resistance.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SpringSlider {
+    /// Spring stiffness (force per unit of history).
+    pub stiffness: f64,
+    /// Dashpot coefficient (force per unit of rate).
+    pub damping: f64,
+    /// Largest spring force the slider carries.
+    pub limit: f64,
+    /// Whether the dashpot acts while slipping.
+    pub dashpot_while_sliding: bool,
+}
+
+/// One step of a [`SpringSlider`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SliderStep {
+    /// Spring plus dashpot force.
+    pub force: DVec3,
+    /// Whether the slider slipped.
+    pub sliding: bool,
+    /// Energy dissipated by slip.
+    pub slip_dissipated: f64,
+    /// Energy dissipated by the dashpot.
+    pub damping_dissipated: f64,
+    /// The dashpot's part of `force`.
+    pub viscous: DVec3,
+}
+
+impl SpringSlider {
+    /// Advances the elongation `history` (force −k u) by `rate` over `dt`, after carrying it into the
+    /// contact's current tangent plane.
+    #[inline]
+    pub fn step(&self, history: &mut DVec3, kin: &Kinematics, rate: DVec3, dt: f64) -> SliderStep {
+        let trial = rotate_history(*history, kin.normal, kin.mean_spin_normal * dt) + rate * dt;
+        let k = self.stiffness;
+        let sliding = k * k * trial.length_squared() > self.limit * self.limit;
+        let mut slip_dissipated = 0.0;
+        *history = if sliding {
+            let trial_length = trial.length();
+            let allowed = self.limit / k;
+            // The slider dissipates the force it carries times the distance it slips.
+            slip_dissipated = self.limit * (trial_length - allowed);
+            trial * (allowed / trial_length)
+        } else {
+            trial
+        };
+        let (viscous, damping_dissipated) = if !sliding || self.dashpot_while_sliding {
+            (
+                -self.damping * rate,
+                self.damping * rate.length_squared() * dt,
+            )
+        } else {
+            (DVec3::ZERO, 0.0)
+        };
+        SliderStep {
+            force: viscous - k * *history,
+            sliding,
+            slip_dissipated,
+            damping_dissipated,
+            viscous,
+        }
+    }
+}
+
+impl From<SliderStep> for TangentialForce {
+    #[inline]
+    fn from(s: SliderStep) -> Self {
+        Self {
+            force: s.force,
+            sliding: s.sliding,
+            friction_dissipated: s.slip_dissipated,
+            damping_dissipated: s.damping_dissipated,
+            viscous: s.viscous,
+        }
+    }
+}
+
+fn check_tangential(friction: f64, damping_ratio: f64) -> Result<()> {
+    non_negative("friction coefficient", friction)?;
+    non_negative("tangential damping ratio", damping_ratio)?;
+    Ok(())
+}
+
+/// Linear incremental shear spring k_s with a Coulomb cap μ F_n(spring) and an optional shear
+/// dashpot c_s = 2 β_s √(m_c k_s): PFC3D's linear model with Cundall–Strack history.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LinearTangential {
+    stiffness: f64,
+    friction: f64,
+    damping_ratio: f64,
+    dashpot_while_sliding: bool,
+    fixed_partner_mass: FixedPartnerMass,
+}
+
+impl LinearTangential {
+    /// Shear stiffness k_s (N/m, > 0), friction μ (≥ 0), shear damping ratio β_s (≥ 0), and whether the
+    /// dashpot acts while the slider slips (PFC `dp_mode` shear bit).
+    pub fn new(
+        stiffness: f64,
+        friction: f64,
+        damping_ratio: f64,
+        dashpot_while_sliding: bool,
+    ) -> Result<Self> {
+        check_tangential(friction, damping_ratio)?;
+        Ok(Self {
+            stiffness: positive("shear stiffness", stiffness)?,
+            friction,
+            damping_ratio,
+            dashpot_while_sliding,
+            fixed_partner_mass: FixedPartnerMass::default(),
+        })
+    }
+
+    /// The same law with another convention for the dashpot mass against fixed bodies.
+    pub fn with_fixed_partner_mass(mut self, convention: FixedPartnerMass) -> Self {
+        self.fixed_partner_mass = convention;
+        self
+    }
+
+    /// Shear stiffness k_s (N/m).
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// Friction coefficient μ.
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+
+    /// Shear damping ratio β_s.
+    pub fn damping_ratio(&self) -> f64 {
+        self.damping_ratio
+    }
+
+    /// Whether the shear dashpot acts while sliding.
+    pub fn dashpot_while_sliding(&self) -> bool {
+        self.dashpot_while_sliding
+    }
+}
+
+impl TangentialModel for LinearTangential {
+    type State = DVec3;
+    const NAME: &'static str = "linear";
+
+    #[inline]
+    fn force(
+        &self,
+        kin: &Kinematics,
+        normal: &NormalForce,
+        state: &mut DVec3,
+        dt: f64,
+    ) -> TangentialForce {
+        let mass = self.fixed_partner_mass.dashpot_mass(kin);
+        let damping = 2.0 * self.damping_ratio * (mass * self.stiffness).sqrt();
+        SpringSlider {
+            stiffness: self.stiffness,
+            damping,
+            limit: self.friction * normal.elastic,
+            dashpot_while_sliding: self.dashpot_while_sliding,
+        }
+        .step(state, kin, kin.tangential_velocity, dt)
+        .into()
+    }
+
+    #[inline]
+    fn stored_energy(&self, _kin: &Kinematics, _normal: &NormalForce, state: &DVec3) -> f64 {
+        0.5 * self.stiffness * state.length_squared()
+    }
+}
+
+/// Mindlin's no-slip tangential stiffness k_t = 8 G* a, a = √(R* δ), with a Coulomb cap
+/// μ F_n(spring) and a dashpot c_t = 2 β_t √(m* k_t) (Mindlin 1949; the usual Hertz–Mindlin DEM law,
+/// Di Renzo & Di Maio 2004).
+///
+/// The history is the shear displacement, so the force follows k_t as the contact radius changes and
+/// no energy is created on unloading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MindlinTangential {
+    effective_shear_modulus: f64,
+    friction: f64,
+    damping_ratio: f64,
+    dashpot_while_sliding: bool,
+}
+
+impl MindlinTangential {
+    /// G* (Pa, > 0), friction μ (≥ 0), damping ratio β_t (≥ 0), dashpot while sliding.
+    pub fn new(
+        effective_shear_modulus: f64,
+        friction: f64,
+        damping_ratio: f64,
+        dashpot_while_sliding: bool,
+    ) -> Result<Self> {
+        check_tangential(friction, damping_ratio)?;
+        Ok(Self {
+            effective_shear_modulus: positive("effective shear modulus", effective_shear_modulus)?,
+            friction,
+            damping_ratio,
+            dashpot_while_sliding,
+        })
+    }
+
+    /// Effective shear modulus G* (Pa).
+    pub fn effective_shear_modulus(&self) -> f64 {
+        self.effective_shear_modulus
+    }
+
+    /// Friction coefficient μ.
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+
+    /// Tangential stiffness 8 G* √(R* δ) at a contact (N/m).
+    #[inline]
+    pub fn stiffness(&self, kin: &Kinematics) -> f64 {
+        8.0 * self.effective_shear_modulus * (kin.effective_radius * kin.overlap).sqrt()
+    }
+}
+
+impl TangentialModel for MindlinTangential {
+    type State = DVec3;
+    const NAME: &'static str = "mindlin";
+
+    #[inline]
+    fn force(
+        &self,
+        kin: &Kinematics,
+        normal: &NormalForce,
+        state: &mut DVec3,
+        dt: f64,
+    ) -> TangentialForce {
+        let stiffness = self.stiffness(kin);
+        let damping = 2.0 * self.damping_ratio * (kin.effective_mass * stiffness).sqrt();
+        SpringSlider {
+            stiffness,
+            damping,
+            limit: self.friction * normal.elastic,
+            dashpot_while_sliding: self.dashpot_while_sliding,
+        }
+        .step(state, kin, kin.tangential_velocity, dt)
+        .into()
+    }
+
+    #[inline]
+    fn stored_energy(&self, kin: &Kinematics, _normal: &NormalForce, state: &DVec3) -> f64 {
+        0.5 * self.stiffness(kin) * state.length_squared()
+    }
+}

@@ -1,0 +1,25 @@
+//! entrain: how a coarse grain is knocked out of its resting pocket by a short, strong push.
+//!
+//! This facade re-exports the workspace's crates so that one dependency reaches all of them, and
+//! owns the cross-crate tests, benchmarks and examples. So far it holds the contact laws
+//! ([`contact`]) and the loading of law files written in RON ([`load`]).
+//!
+//! ```
+//! use entrain::contact::{ContactLaw, LawVisitor};
+//!
+//! let spec = entrain::load::law_from_str(
+//!     "(normal: Linear(stiffness: 1e8, damping: CriticalRatio(0.5)))",
+//!     "inline.ron",
+//! )?;
+//! struct Name;
+//! impl LawVisitor for Name {
+//!     type Output = String;
+//!     fn visit<L: ContactLaw>(self, law: L) -> String { law.name() }
+//! }
+//! assert_eq!(spec.build(Name)?, "linear+none+none");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub use entrain_contact as contact;
+
+pub mod load;
