@@ -2,7 +2,8 @@
 //!
 //! This facade re-exports the workspace's crates so that one dependency reaches all of them, and
 //! owns the cross-crate tests, benchmarks and examples. So far it holds the contact laws
-//! ([`contact`]) and the loading of law files written in RON ([`load`]).
+//! ([`contact`]), the analytic rolling model ([`pivot`]), the bed builder ([`bed`]) and the loading of law files written in
+//! RON ([`load`]).
 //!
 //! ```
 //! use entrain::contact::{ContactLaw, LawVisitor};
@@ -20,6 +21,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub use entrain_bed as bed;
 pub use entrain_contact as contact;
+pub use entrain_pivot as pivot;
 
 pub mod load;

@@ -1,0 +1,318 @@
+//! The one error type of the crate: what was wrong, and where (file, line, column, field, sphere).
+
+use std::fmt;
+
+use thiserror::Error;
+
+/// Which sphere of a bed: fixed or mobile, its index in that array, and the piece it came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SphereId {
+    /// Whether the sphere is in the mobile array (else the fixed one).
+    pub mobile: bool,
+    /// Index in [`crate::Bed::fixed`] or [`crate::Bed::mobile`].
+    pub index: usize,
+    /// Index of the piece in `BedSpec::pieces` that produced it.
+    pub piece: usize,
+}
+
+impl fmt::Display for SphereId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let kind = if self.mobile { "mobile" } else { "fixed" };
+        write!(f, "{kind} sphere {} (pieces[{}])", self.index, self.piece)
+    }
+}
+
+/// Why a bed specification, a sphere file, a bed or a grain placement was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum BedError {
+    /// A file could not be read or written.
+    #[error("{file}: cannot read or write: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// What the operating system reported.
+        message: String,
+    },
+    /// The RON text is not a bed specification (syntax, unknown or missing field, wrong type).
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What ron reported; it names the field for unknown and missing fields.
+        message: String,
+    },
+    /// A semantic error found after parsing a file: the file, then the error.
+    #[error("{file}: {source}")]
+    InFile {
+        /// The file.
+        file: String,
+        /// The error, naming the field or sphere.
+        source: Box<BedError>,
+    },
+    /// A number is NaN, infinite or outside its range.
+    #[error("{field} = {value}: must be {valid}")]
+    OutOfRange {
+        /// The field, as a path into the specification (e.g. `pieces[0].kind.diameter`).
+        field: String,
+        /// The value that was given.
+        value: f64,
+        /// The valid range, in words.
+        valid: String,
+    },
+    /// A vector is not finite, or is zero where it must be a direction.
+    #[error("{field} = {value:?}: must be {valid}")]
+    BadVector {
+        /// The field, as a path into the specification.
+        field: String,
+        /// The vector, as `[x, y, z]`.
+        value: [f64; 3],
+        /// What it must be.
+        valid: &'static str,
+    },
+    /// A value is inconsistent with another (an index out of range, an empty list, ...).
+    #[error("{field}: {message}")]
+    Invalid {
+        /// The field, as a path into the specification.
+        field: String,
+        /// What is wrong and what would be right.
+        message: String,
+    },
+    /// A line of a sphere CSV file is not `x,y,z,diameter` in metres.
+    #[error("{file}:{line}: column {column} ({name}): {message}")]
+    Csv {
+        /// The CSV file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// Name of the column (`x`, `y`, `z`, `diameter`).
+        name: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two spheres of the bed overlap.
+    #[error(
+        "{a} and {b} overlap by {overlap:e} m (centre distance {distance:e} m < sum of radii {radii_sum:e} m); {others} other overlapping pairs"
+    )]
+    Overlap {
+        /// The first sphere.
+        a: SphereId,
+        /// The second sphere.
+        b: SphereId,
+        /// Sum of radii minus centre distance (m), > 0.
+        overlap: f64,
+        /// Centre distance (m).
+        distance: f64,
+        /// Sum of the radii (m).
+        radii_sum: f64,
+        /// How many other pairs overlap (by less); this one is the worst.
+        others: usize,
+    },
+    /// A sphere of the bed penetrates a wall.
+    #[error("{sphere} penetrates walls[{wall}] by {depth:e} m")]
+    WallOverlap {
+        /// The sphere.
+        sphere: SphereId,
+        /// Index of the wall in `BedSpec::walls`.
+        wall: usize,
+        /// Penetration depth (m), > 0.
+        depth: f64,
+    },
+    /// The bed has no fixed sphere to stand a grain on.
+    #[error("the bed has no fixed spheres: every piece is empty, cut away or mobile")]
+    Empty,
+    /// The grain cannot touch all three supports at once: it falls through the gap between them.
+    #[error(
+        "a grain of diameter {grain_diameter} m falls through the supports {supports:?}: it cannot touch all three at once"
+    )]
+    FallsThrough {
+        /// Indices of the three fixed spheres.
+        supports: [usize; 3],
+        /// The grain diameter (m).
+        grain_diameter: f64,
+    },
+    /// The grain touches all three supports only with its weight outside their triangle, so it
+    /// would roll off and rest on at most two.
+    #[error(
+        "a grain of diameter {grain_diameter} m on the supports {supports:?} does not rest on all three: its weight falls outside their triangle, away from fixed sphere {support}"
+    )]
+    NotOnAllThree {
+        /// Indices of the three fixed spheres.
+        supports: [usize; 3],
+        /// The support it would not press on.
+        support: usize,
+        /// The grain diameter (m).
+        grain_diameter: f64,
+    },
+    /// At the resting position the grain would overlap another sphere of the bed.
+    #[error(
+        "a grain of diameter {grain_diameter} m on the supports {supports:?} would overlap {sphere} by {overlap:e} m"
+    )]
+    Blocked {
+        /// Indices of the three fixed spheres.
+        supports: [usize; 3],
+        /// The sphere in the way.
+        sphere: SphereId,
+        /// The overlap (m).
+        overlap: f64,
+        /// The grain diameter (m).
+        grain_diameter: f64,
+    },
+    /// The three supports are collinear (seen from above), so they form no pocket.
+    #[error("the supports {supports:?} are collinear seen from above: they form no pocket")]
+    Degenerate {
+        /// Indices of the three fixed spheres.
+        supports: [usize; 3],
+    },
+    /// No pocket of the bed can hold the grain.
+    #[error(
+        "no pocket of the bed supports a grain of diameter {grain_diameter} m ({candidates} candidate triangles: {falls_through} let it fall through, {not_on_three} do not hold it on all three supports, {blocked} are blocked by another sphere)"
+    )]
+    NoPocket {
+        /// The grain diameter (m).
+        grain_diameter: f64,
+        /// Number of neighbouring triples examined.
+        candidates: usize,
+        /// Of which the grain fell through.
+        falls_through: usize,
+        /// Of which the grain's weight fell outside the triangle.
+        not_on_three: usize,
+        /// Of which another sphere was in the way.
+        blocked: usize,
+    },
+    /// A pocket chosen by index does not exist, or no pocket matches the choice.
+    #[error("{field}: {message}")]
+    NoSuchPocket {
+        /// The field of the placement that chose it.
+        field: String,
+        /// What was asked and what exists.
+        message: String,
+    },
+    /// The flow direction is ambiguous for this pocket (two edges or vertices equally near).
+    #[error("placement.flow: {message}")]
+    AmbiguousFlow {
+        /// Which candidates tie, and how to resolve it.
+        message: String,
+    },
+    /// The bed is too small for the displacement a study asks for.
+    #[error(
+        "bed too small: {requested} pockets downstream asked for (placement.pockets_downstream), but the chain of pockets along the flow from pocket {pocket} has only {available}"
+    )]
+    BedTooSmall {
+        /// The start pocket.
+        pocket: usize,
+        /// Pockets downstream asked for.
+        requested: usize,
+        /// Pockets downstream that exist along the flow.
+        available: usize,
+    },
+    /// A count exceeds what the bed's index types hold.
+    #[error("{what}: {count} exceeds the maximum of {max}")]
+    TooMany {
+        /// What is counted.
+        what: &'static str,
+        /// How many were asked for.
+        count: u128,
+        /// The maximum.
+        max: u128,
+    },
+}
+
+impl BedError {
+    /// The error without the file wrapper: what went wrong, whatever file it was found in.
+    pub fn root(&self) -> &BedError {
+        match self {
+            BedError::InFile { source, .. } => source.root(),
+            other => other,
+        }
+    }
+
+    /// Wraps a semantic error with the name of the file it was found in.
+    pub(crate) fn in_file(self, file: &str) -> BedError {
+        match self {
+            e @ (BedError::Syntax { .. }
+            | BedError::Io { .. }
+            | BedError::Csv { .. }
+            | BedError::InFile { .. }) => e,
+            other => BedError::InFile {
+                file: file.to_owned(),
+                source: Box::new(other),
+            },
+        }
+    }
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = BedError> = std::result::Result<T, E>;
+
+/// `value` must be finite and > 0.
+pub(crate) fn positive(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(BedError::OutOfRange {
+            field: field(),
+            value,
+            valid: "finite and > 0".into(),
+        })
+    }
+}
+
+/// `value` must be finite and >= 0.
+pub(crate) fn non_negative(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(BedError::OutOfRange {
+            field: field(),
+            value,
+            valid: "finite and >= 0".into(),
+        })
+    }
+}
+
+/// `value` must be finite.
+pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(BedError::OutOfRange {
+            field: field(),
+            value,
+            valid: "finite".into(),
+        })
+    }
+}
+
+/// A vector must be finite in every component.
+pub(crate) fn finite_vec(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(BedError::BadVector {
+            field: field(),
+            value: v.to_array(),
+            valid: "finite in every component",
+        })
+    }
+}
+
+/// A vector must be finite and non-zero; returns it normalised.
+pub(crate) fn direction(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
+    let len = v.length();
+    if v.is_finite() && len > 0.0 && len.is_finite() {
+        Ok(v / len)
+    } else {
+        Err(BedError::BadVector {
+            field: field(),
+            value: v.to_array(),
+            valid: "finite and non-zero (a direction)",
+        })
+    }
+}

@@ -1,0 +1,374 @@
+//! Looking at a bed: CSV of spheres, VTK XML PolyData (.vtp) of spheres and walls for ParaView,
+//! and the bed written back as an explicit RON specification.
+//!
+//! The .vtp writer is hand-written (ASCII XML, VTK file format version 1.0) rather than taken from
+//! `vtkio`: it is ~100 lines, has no dependencies, and vtkio drags old crates into the build. In
+//! ParaView, open `*_spheres.vtp`, apply *Glyph* (type Sphere, scale array `diameter`, scale factor
+//! 1, no orientation) to see the spheres; `*_walls.vtp` shows as surfaces directly.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::bed::{Bed, WallShape};
+use crate::error::{BedError, Result};
+use crate::spec::{BedSpec, PieceKind, PieceSpec, SphereSpec};
+
+fn io_err(file: &Path) -> impl Fn(std::io::Error) -> BedError + '_ {
+    move |e| BedError::Io {
+        file: file.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Roles of the points in the sphere .vtp file.
+const ROLE_FIXED: i32 = 0;
+const ROLE_MOBILE: i32 = 1;
+const ROLE_GRAIN: i32 = 2;
+
+impl Bed {
+    /// Writes the spheres as CSV: header `x,y,z,diameter,material,mobile`, fixed spheres first,
+    /// then mobile ones; numbers in metres, printed so they read back exactly.
+    pub fn write_csv(&self, mut w: impl Write) -> std::io::Result<()> {
+        writeln!(w, "x,y,z,diameter,material,mobile")?;
+        for (mobile, s) in [(false, &self.fixed), (true, &self.mobile)] {
+            for ((c, r), m) in s.centres().iter().zip(s.radii()).zip(s.materials()) {
+                let name = self.materials.get(*m as usize).map_or("?", String::as_str);
+                writeln!(
+                    w,
+                    "{:?},{:?},{:?},{:?},{},{}",
+                    c.x,
+                    c.y,
+                    c.z,
+                    2.0 * r,
+                    name,
+                    u8::from(mobile)
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the spheres (and the placed grain, if any) as VTK XML PolyData: one vertex per
+    /// sphere with point data `diameter` (m), `material` (index) and `role` (0 fixed, 1 mobile,
+    /// 2 the placed grain).
+    pub fn write_vtp_spheres(&self, mut w: impl Write) -> std::io::Result<()> {
+        let mut points: Vec<(DVec3, f64, i32, i32)> =
+            Vec::with_capacity(self.fixed.len() + self.mobile.len() + 1);
+        for (role, s) in [(ROLE_FIXED, &self.fixed), (ROLE_MOBILE, &self.mobile)] {
+            for ((c, r), m) in s.centres().iter().zip(s.radii()).zip(s.materials()) {
+                points.push((*c, 2.0 * r, i32::from(*m), role));
+            }
+        }
+        if let Some(p) = &self.placement {
+            points.push((p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
+        }
+        let n = points.len();
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(
+            w,
+            r#"<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+        )?;
+        writeln!(w, "  <PolyData>")?;
+        writeln!(
+            w,
+            r#"    <Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="0">"#
+        )?;
+        writeln!(w, r#"      <PointData Scalars="diameter">"#)?;
+        data_array(
+            &mut w,
+            "Float64",
+            "diameter",
+            1,
+            points.iter().map(|p| fmt_f(p.1)),
+        )?;
+        data_array(
+            &mut w,
+            "Int32",
+            "material",
+            1,
+            points.iter().map(|p| p.2.to_string()),
+        )?;
+        data_array(
+            &mut w,
+            "Int32",
+            "role",
+            1,
+            points.iter().map(|p| p.3.to_string()),
+        )?;
+        writeln!(w, "      </PointData>")?;
+        writeln!(w, "      <Points>")?;
+        data_array(
+            &mut w,
+            "Float64",
+            "Points",
+            3,
+            points.iter().map(|p| fmt_v(p.0)),
+        )?;
+        writeln!(w, "      </Points>")?;
+        writeln!(w, "      <Verts>")?;
+        data_array(
+            &mut w,
+            "Int64",
+            "connectivity",
+            1,
+            (0..n).map(|i| i.to_string()),
+        )?;
+        data_array(
+            &mut w,
+            "Int64",
+            "offsets",
+            1,
+            (1..=n).map(|i| i.to_string()),
+        )?;
+        writeln!(w, "      </Verts>")?;
+        writeln!(w, "    </Piece>")?;
+        writeln!(w, "  </PolyData>")?;
+        writeln!(w, "</VTKFile>")
+    }
+
+    /// Writes the walls as VTK XML PolyData polygons with cell data `wall` (index) and
+    /// `material`. A half-space is drawn as a square of its plane, centred under the spheres,
+    /// `2 × extent` wide where extent is the spheres' largest horizontal spread (at least 0.1 m
+    /// if there are none).
+    pub fn write_vtp_walls(&self, mut w: impl Write) -> std::io::Result<()> {
+        let (lo, hi) = self
+            .fixed
+            .centres()
+            .iter()
+            .chain(self.mobile.centres())
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), c| {
+                (lo.min(*c), hi.max(*c))
+            });
+        let (middle, half) = if lo.x.is_finite() {
+            (0.5 * (lo + hi), (hi - lo).max_element().max(0.05))
+        } else {
+            (DVec3::ZERO, 0.05)
+        };
+        let mut pts: Vec<DVec3> = Vec::new();
+        let mut polys: Vec<Vec<usize>> = Vec::new();
+        let mut cell_wall: Vec<usize> = Vec::new();
+        let mut cell_material: Vec<u16> = Vec::new();
+        for (k, wall) in self.walls.iter().enumerate() {
+            let base = pts.len();
+            let mut faces: Vec<Vec<usize>> = Vec::new();
+            match &wall.shape {
+                WallShape::HalfSpace(h) => {
+                    let n = wall.pose.rotation * h.normal;
+                    let o = wall.pose.translation;
+                    let centre = middle - (middle - o).dot(n) * n;
+                    let (a, b) = n.any_orthonormal_pair();
+                    for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                        pts.push(centre + half * (s * a + t * b));
+                    }
+                    faces.push(vec![0, 1, 2, 3]);
+                }
+                WallShape::Cuboid(c) => {
+                    let he = c.half_extents;
+                    for i in 0..8 {
+                        let s = DVec3::new(
+                            if i & 1 == 0 { -1.0 } else { 1.0 },
+                            if i & 2 == 0 { -1.0 } else { 1.0 },
+                            if i & 4 == 0 { -1.0 } else { 1.0 },
+                        );
+                        pts.push(wall.pose.translation + wall.pose.rotation * (s * he));
+                    }
+                    for f in [
+                        [0, 2, 3, 1],
+                        [4, 5, 7, 6],
+                        [0, 1, 5, 4],
+                        [2, 6, 7, 3],
+                        [0, 4, 6, 2],
+                        [1, 3, 7, 5],
+                    ] {
+                        faces.push(f.to_vec());
+                    }
+                }
+                WallShape::TriMesh(m) => {
+                    pts.extend(m.vertices().iter().copied());
+                    faces.extend(m.indices().iter().map(|t| t.map(|v| v as usize).to_vec()));
+                }
+            }
+            for f in faces {
+                polys.push(f.into_iter().map(|v| v + base).collect());
+                cell_wall.push(k);
+                cell_material.push(wall.material);
+            }
+        }
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(
+            w,
+            r#"<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+        )?;
+        writeln!(w, "  <PolyData>")?;
+        writeln!(
+            w,
+            r#"    <Piece NumberOfPoints="{}" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="{}">"#,
+            pts.len(),
+            polys.len()
+        )?;
+        writeln!(w, r#"      <CellData Scalars="wall">"#)?;
+        data_array(
+            &mut w,
+            "Int32",
+            "wall",
+            1,
+            cell_wall.iter().map(|v| v.to_string()),
+        )?;
+        data_array(
+            &mut w,
+            "Int32",
+            "material",
+            1,
+            cell_material.iter().map(|v| v.to_string()),
+        )?;
+        writeln!(w, "      </CellData>")?;
+        writeln!(w, "      <Points>")?;
+        data_array(
+            &mut w,
+            "Float64",
+            "Points",
+            3,
+            pts.iter().map(|p| fmt_v(*p)),
+        )?;
+        writeln!(w, "      </Points>")?;
+        writeln!(w, "      <Polys>")?;
+        data_array(
+            &mut w,
+            "Int64",
+            "connectivity",
+            1,
+            polys.iter().flatten().map(|v| v.to_string()),
+        )?;
+        let offsets = polys.iter().scan(0usize, |acc, p| {
+            *acc += p.len();
+            Some(acc.to_string())
+        });
+        data_array(&mut w, "Int64", "offsets", 1, offsets)?;
+        writeln!(w, "      </Polys>")?;
+        writeln!(w, "    </Piece>")?;
+        writeln!(w, "  </PolyData>")?;
+        writeln!(w, "</VTKFile>")
+    }
+
+    /// Writes `<stem>.csv`, `<stem>_spheres.vtp` and (if there are walls) `<stem>_walls.vtp`;
+    /// returns the paths written.
+    pub fn export(&self, stem: impl AsRef<Path>) -> Result<Vec<PathBuf>> {
+        let stem = stem.as_ref();
+        let with = |suffix: &str| {
+            let mut s = stem.as_os_str().to_owned();
+            s.push(suffix);
+            PathBuf::from(s)
+        };
+        let mut written = Vec::new();
+        let csv = with(".csv");
+        let file = std::fs::File::create(&csv).map_err(io_err(&csv))?;
+        self.write_csv(std::io::BufWriter::new(file))
+            .map_err(io_err(&csv))?;
+        written.push(csv);
+        let vtp = with("_spheres.vtp");
+        let file = std::fs::File::create(&vtp).map_err(io_err(&vtp))?;
+        self.write_vtp_spheres(std::io::BufWriter::new(file))
+            .map_err(io_err(&vtp))?;
+        written.push(vtp);
+        if !self.walls.is_empty() {
+            let vtp = with("_walls.vtp");
+            let file = std::fs::File::create(&vtp).map_err(io_err(&vtp))?;
+            self.write_vtp_walls(std::io::BufWriter::new(file))
+                .map_err(io_err(&vtp))?;
+            written.push(vtp);
+        }
+        Ok(written)
+    }
+
+    /// The bed as an explicit specification: one `Spheres` piece per piece (same material,
+    /// mobility and frame, every sphere listed after perturbation and regions), the walls and the
+    /// placement as specified. Building it gives the same bed, bit for bit.
+    pub fn to_spec(&self) -> BedSpec {
+        let pieces = self
+            .pieces
+            .iter()
+            .map(|span| {
+                let s = if span.mobile {
+                    &self.mobile
+                } else {
+                    &self.fixed
+                };
+                let spheres = (span.start..span.end)
+                    .map(|i| SphereSpec {
+                        centre: s.centres()[i],
+                        diameter: 2.0 * s.radii()[i],
+                    })
+                    .collect();
+                PieceSpec {
+                    kind: PieceKind::Spheres {
+                        spheres,
+                        frame_deg: span.frame_deg,
+                    },
+                    material: self.materials[span.material as usize].clone(),
+                    mobile: span.mobile,
+                    perturb: None,
+                    keep: None,
+                    cut: None,
+                }
+            })
+            .collect();
+        BedSpec {
+            pieces,
+            walls: self.walls.iter().map(|w| w.spec.clone()).collect(),
+            placement: self.placement.as_ref().map(|p| p.spec.clone()),
+        }
+    }
+
+    /// [`Bed::to_spec`] as RON text.
+    pub fn to_ron(&self) -> Result<String> {
+        self.to_spec().to_ron()
+    }
+}
+
+/// A number that reads back exactly (shortest round-trip form, exponent notation).
+fn fmt_f(x: f64) -> String {
+    format!("{x:e}")
+}
+
+fn fmt_v(v: DVec3) -> String {
+    format!("{:e} {:e} {:e}", v.x, v.y, v.z)
+}
+
+/// One ASCII `<DataArray>`, values eight to a line.
+fn data_array(
+    w: &mut impl Write,
+    ty: &str,
+    name: &str,
+    components: usize,
+    values: impl Iterator<Item = String>,
+) -> std::io::Result<()> {
+    let comps = if components > 1 {
+        format!(r#" NumberOfComponents="{components}""#)
+    } else {
+        String::new()
+    };
+    writeln!(
+        w,
+        r#"        <DataArray type="{ty}" Name="{name}"{comps} format="ascii">"#
+    )?;
+    let mut line = String::new();
+    for (i, v) in values.enumerate() {
+        if i % 8 == 0 {
+            if !line.is_empty() {
+                writeln!(w, "{line}")?;
+                line.clear();
+            }
+            line.push_str("          ");
+        } else {
+            line.push(' ');
+        }
+        let _ = write!(line, "{v}");
+    }
+    if !line.is_empty() {
+        writeln!(w, "{line}")?;
+    }
+    writeln!(w, "        </DataArray>")
+}

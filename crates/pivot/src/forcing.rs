@@ -1,0 +1,246 @@
+//! Force histories: pulses of standard shapes and tabulated series.
+
+use crate::error::{PivotError, Result, non_negative, positive};
+
+/// A force record sampled at strictly increasing times, linearly interpolated, zero outside.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Series {
+    times: Vec<f64>,
+    forces: Vec<f64>,
+}
+
+impl Series {
+    /// Checks the samples: at least two, same length, finite, times strictly increasing.
+    pub fn new(times: Vec<f64>, forces: Vec<f64>) -> Result<Self> {
+        if times.len() != forces.len() {
+            return Err(PivotError::BadInput {
+                what: "tabulated series: times and forces differ in length",
+            });
+        }
+        if times.len() < 2 {
+            return Err(PivotError::BadInput {
+                what: "tabulated series: at least two samples are needed",
+            });
+        }
+        for (i, (&t, &f)) in times.iter().zip(&forces).enumerate() {
+            if !t.is_finite() {
+                return Err(PivotError::BadSeries {
+                    index: i,
+                    what: "time is not finite",
+                });
+            }
+            if !f.is_finite() {
+                return Err(PivotError::BadSeries {
+                    index: i,
+                    what: "force is not finite",
+                });
+            }
+            if i > 0 && t <= times[i - 1] {
+                return Err(PivotError::BadSeries {
+                    index: i,
+                    what: "times are not strictly increasing",
+                });
+            }
+        }
+        Ok(Self { times, forces })
+    }
+
+    /// Sample times (s).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Sample forces (N).
+    pub fn forces(&self) -> &[f64] {
+        &self.forces
+    }
+
+    /// Linear interpolation; zero before the first and after the last sample.
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.times.len();
+        if t < self.times[0] || t > self.times[n - 1] {
+            return 0.0;
+        }
+        let i = self.times.partition_point(|&x| x <= t).clamp(1, n - 1);
+        let (t0, t1) = (self.times[i - 1], self.times[i]);
+        let s = (t - t0) / (t1 - t0);
+        self.forces[i - 1] + s * (self.forces[i] - self.forces[i - 1])
+    }
+}
+
+/// The shape of a pulse of given amplitude and duration starting at t = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Shape {
+    /// Constant amplitude over the duration (the paper's pulses).
+    #[default]
+    Rectangular,
+    /// amplitude · sin(π t / T).
+    HalfSine,
+    /// Linear rise to the amplitude at `peak_at`·T, linear fall to zero at T.
+    Triangular {
+        /// Where the peak sits, as a fraction of the duration in [0, 1].
+        peak_at: f64,
+    },
+}
+
+/// A force history F(t) along the flow direction (N).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Forcing {
+    /// A pulse of a standard shape.
+    Pulse {
+        /// Shape.
+        shape: Shape,
+        /// Peak (or constant) force (N), ≥ 0.
+        amplitude: f64,
+        /// Duration T (s), > 0.
+        duration: f64,
+    },
+    /// A tabulated record.
+    Tabulated(Series),
+}
+
+impl Forcing {
+    /// A checked pulse.
+    pub fn pulse(shape: Shape, amplitude: f64, duration: f64) -> Result<Self> {
+        non_negative("amplitude", amplitude)?;
+        positive("duration", duration)?;
+        if let Shape::Triangular { peak_at } = shape {
+            if !(0.0..=1.0).contains(&peak_at) {
+                return Err(PivotError::OutOfRange {
+                    parameter: "peak_at",
+                    value: peak_at,
+                    valid: "in [0, 1]",
+                });
+            }
+        }
+        Ok(Self::Pulse {
+            shape,
+            amplitude,
+            duration,
+        })
+    }
+
+    /// A rectangular pulse.
+    pub fn rectangular(force: f64, duration: f64) -> Result<Self> {
+        Self::pulse(Shape::Rectangular, force, duration)
+    }
+
+    /// Force at time t (N).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Self::Pulse {
+                shape,
+                amplitude,
+                duration,
+            } => {
+                if t < 0.0 || t > *duration {
+                    return 0.0;
+                }
+                let s = t / duration;
+                amplitude
+                    * match shape {
+                        Shape::Rectangular => 1.0,
+                        Shape::HalfSine => (std::f64::consts::PI * s).sin(),
+                        Shape::Triangular { peak_at } => {
+                            if s <= *peak_at {
+                                if *peak_at > 0.0 { s / peak_at } else { 1.0 }
+                            } else if *peak_at < 1.0 {
+                                (1.0 - s) / (1.0 - peak_at)
+                            } else {
+                                1.0
+                            }
+                        }
+                    }
+            }
+            Self::Tabulated(series) => series.at(t),
+        }
+    }
+
+    /// The force at t on the smooth piece of the record that contains `inside` (a time strictly
+    /// between two breakpoints): the one-sided value at a breakpoint, so that a step ending or
+    /// starting on a jump sees the force of its own piece only.
+    #[inline]
+    pub fn on_piece(&self, t: f64, inside: f64) -> f64 {
+        match self {
+            Self::Pulse {
+                shape,
+                amplitude,
+                duration,
+            } => {
+                if inside < 0.0 || inside > *duration {
+                    return 0.0;
+                }
+                let s = t / duration;
+                amplitude
+                    * match shape {
+                        Shape::Rectangular => 1.0,
+                        Shape::HalfSine => (std::f64::consts::PI * s).sin(),
+                        Shape::Triangular { peak_at } => {
+                            if inside <= peak_at * duration {
+                                if *peak_at > 0.0 { s / peak_at } else { 1.0 }
+                            } else if *peak_at < 1.0 {
+                                (1.0 - s) / (1.0 - peak_at)
+                            } else {
+                                1.0
+                            }
+                        }
+                    }
+            }
+            Self::Tabulated(series) => {
+                let n = series.times.len();
+                if inside < series.times[0] || inside > series.times[n - 1] {
+                    return 0.0;
+                }
+                let i = series
+                    .times
+                    .partition_point(|&x| x <= inside)
+                    .clamp(1, n - 1);
+                let (t0, t1) = (series.times[i - 1], series.times[i]);
+                let s = (t - t0) / (t1 - t0);
+                series.forces[i - 1] + s * (series.forces[i] - series.forces[i - 1])
+            }
+        }
+    }
+
+    /// When the force is last non-zero (s).
+    pub fn end(&self) -> f64 {
+        match self {
+            Self::Pulse { duration, .. } => *duration,
+            Self::Tabulated(series) => *series.times.last().unwrap_or(&0.0),
+        }
+    }
+
+    /// Times where the force or its slope jumps: steps must end there to keep their order.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Self::Pulse {
+                shape, duration, ..
+            } => match shape {
+                Shape::Triangular { peak_at } if *peak_at > 0.0 && *peak_at < 1.0 => {
+                    vec![0.0, peak_at * duration, *duration]
+                }
+                _ => vec![0.0, *duration],
+            },
+            Self::Tabulated(series) => {
+                let mut b = series.times.clone();
+                if b[0] > 0.0 {
+                    b.insert(0, 0.0);
+                }
+                b.retain(|&t| t >= 0.0);
+                b
+            }
+        }
+    }
+
+    /// Largest force of the record (N).
+    pub fn peak(&self) -> f64 {
+        match self {
+            Self::Pulse { amplitude, .. } => *amplitude,
+            Self::Tabulated(series) => series.forces.iter().fold(0.0_f64, |m, &f| m.max(f)),
+        }
+    }
+}
