@@ -25,7 +25,7 @@ use crate::error::{PivotError, Result, positive};
 use crate::exact::{End, Options, Outcome, simulate};
 use crate::forcing::Forcing;
 use crate::geometry::Pivot;
-use crate::reference::{rectangular_duration, rectangular_mobility};
+use crate::reference::rectangular_mobility;
 
 /// The electromagnet's force law F_e = c V² (paper §3.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,35 +146,6 @@ pub struct Response {
     pub class: Class,
 }
 
-/// The exact mobility of a rectangular pulse, [`rectangular_mobility`], with a guard: when the
-/// pulse lasts until the grain lands, rounding can make the reference ask for a λ just beyond the
-/// path (`BeyondPath` at λ = λ_max); the path's end is then approached from just below it.
-fn mobility(pivot: &Pivot, force: f64, duration: f64) -> Result<f64> {
-    match rectangular_mobility(pivot, force, duration) {
-        Err(PivotError::BeyondPath { max, .. }) => {
-            let top = max * (1.0 - 1e-12);
-            if rectangular_duration(pivot, force, top)? <= duration {
-                return Ok(max);
-            }
-            // Bisection on λ as in the reference (the duration grows with λ), to 1e-12 relative.
-            let (mut lo, mut hi) = (0.0, top);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if rectangular_duration(pivot, force, mid)? < duration {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-                if hi - lo <= 1e-12 * hi {
-                    break;
-                }
-            }
-            Ok(0.5 * (lo + hi))
-        }
-        other => other,
-    }
-}
-
 /// The forward model of a sweep: for every voltage (outer) and duration (inner), the exact
 /// mobility of the rectangular pulse F = c V² ([`rectangular_mobility`]) and its class.
 pub fn sweep(pivot: &Pivot, magnet: &Electromagnet, grid: &Grid) -> Result<Vec<Response>> {
@@ -188,7 +159,7 @@ pub fn sweep(pivot: &Pivot, magnet: &Electromagnet, grid: &Grid) -> Result<Vec<R
             let lambda = if force <= threshold {
                 0.0
             } else {
-                mobility(pivot, force, duration)?
+                rectangular_mobility(pivot, force, duration)?
             };
             out.push(Response {
                 voltage,

@@ -548,6 +548,26 @@ pub(crate) fn brent(
     Ok(b)
 }
 
+/// Doubles `hi` until g(hi) ≥ 0 (λ reached), moving `lo` up behind it; at most `max` doublings.
+fn grow_bracket(
+    g: &impl Fn(f64) -> Result<f64>,
+    mut lo: f64,
+    mut hi: f64,
+    what: &'static str,
+    max: u32,
+) -> Result<(f64, f64)> {
+    let mut grown = 0;
+    while g(hi)? < 0.0 {
+        lo = hi;
+        hi *= 2.0;
+        grown += 1;
+        if grown > max {
+            return Err(PivotError::NoBracket { what, lo, hi });
+        }
+    }
+    Ok((lo, hi))
+}
+
 /// The mobility a pulse of `shape`, amplitude F and duration T reaches (threshold-search options).
 pub fn mobility(
     pivot: &Pivot,
@@ -586,23 +606,10 @@ pub fn critical_duration(
     };
     let g = |t: f64| -> Result<f64> { Ok(mobility(pivot, shape, amplitude, t, &opts)? - lambda) };
     // Bracket from the closed form's scale: grow the upper end until λ is reached.
-    let mut hi = crate::closed_form::ClosedForm::new(*pivot)
+    let hi = crate::closed_form::ClosedForm::new(*pivot)
         .duration(amplitude, lambda)
         .unwrap_or(pivot.free_fall_time());
-    let mut lo = 0.0;
-    let mut grow = 0;
-    while g(hi)? < 0.0 {
-        lo = hi;
-        hi *= 2.0;
-        grow += 1;
-        if grow > 60 {
-            return Err(PivotError::NoBracket {
-                what: "duration",
-                lo,
-                hi,
-            });
-        }
-    }
+    let (mut lo, hi) = grow_bracket(&g, 0.0, hi, "duration", 60)?;
     if lo == 0.0 {
         lo = hi * 1e-6;
         while g(lo)? > 0.0 {
@@ -638,23 +645,9 @@ pub fn critical_force(
     };
     let g = |f: f64| -> Result<f64> { Ok(mobility(pivot, shape, f, duration, &opts)? - lambda) };
     let threshold = pivot.static_threshold() * pivot.weight;
-    let lo = threshold;
-    let mut hi = crate::closed_form::ClosedForm::new(*pivot)
+    let guess = crate::closed_form::ClosedForm::new(*pivot)
         .force(duration, lambda)
         .unwrap_or(2.0 * threshold);
-    let mut lo_b = lo;
-    let mut grow = 0;
-    while g(hi)? < 0.0 {
-        lo_b = hi;
-        hi *= 2.0;
-        grow += 1;
-        if grow > 80 {
-            return Err(PivotError::NoBracket {
-                what: "force",
-                lo,
-                hi,
-            });
-        }
-    }
+    let (lo_b, hi) = grow_bracket(&g, threshold, guess, "force", 80)?;
     brent(g, lo_b, hi, rtol)
 }

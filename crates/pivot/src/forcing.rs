@@ -131,33 +131,7 @@ impl Forcing {
     /// Force at time t (N).
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
-        match self {
-            Self::Pulse {
-                shape,
-                amplitude,
-                duration,
-            } => {
-                if t < 0.0 || t > *duration {
-                    return 0.0;
-                }
-                let s = t / duration;
-                amplitude
-                    * match shape {
-                        Shape::Rectangular => 1.0,
-                        Shape::HalfSine => (std::f64::consts::PI * s).sin(),
-                        Shape::Triangular { peak_at } => {
-                            if s <= *peak_at {
-                                if *peak_at > 0.0 { s / peak_at } else { 1.0 }
-                            } else if *peak_at < 1.0 {
-                                (1.0 - s) / (1.0 - peak_at)
-                            } else {
-                                1.0
-                            }
-                        }
-                    }
-            }
-            Self::Tabulated(series) => series.at(t),
-        }
+        self.on_piece(t, t)
     }
 
     /// The force at t on the smooth piece of the record that contains `inside` (a time strictly
