@@ -4,7 +4,7 @@ use glam::DVec3;
 use parry3d_f64::math::Pose;
 use parry3d_f64::shape::{Cuboid, HalfSpace, Shape, TriMesh};
 
-use crate::error::SphereId;
+use crate::error::{BedError, Result, SphereId};
 use crate::pocket::{Placement, Pocket};
 use crate::spec::WallSpec;
 
@@ -17,14 +17,23 @@ pub struct Spheres {
 }
 
 impl Spheres {
-    /// An empty set with room for `n` spheres.
-    pub(crate) fn with_capacity(n: usize) -> Self {
-        Spheres {
-            centres: Vec::with_capacity(n),
-            radii: Vec::with_capacity(n),
-            materials: Vec::with_capacity(n),
-        }
+    /// An empty set with room for `n` spheres; an error (not an abort) when the memory cannot
+    /// be had.
+    pub(crate) fn try_with_capacity(n: usize) -> Result<Self> {
+        let fail = |_| BedError::OutOfMemory {
+            what: "the bed's spheres",
+            bytes: n as u128 * Self::BYTES_PER_SPHERE as u128,
+        };
+        let mut s = Spheres::default();
+        s.centres.try_reserve_exact(n).map_err(fail)?;
+        s.radii.try_reserve_exact(n).map_err(fail)?;
+        s.materials.try_reserve_exact(n).map_err(fail)?;
+        Ok(s)
     }
+
+    /// Heap bytes a sphere costs: centre, radius and material index.
+    pub const BYTES_PER_SPHERE: usize =
+        std::mem::size_of::<DVec3>() + std::mem::size_of::<f64>() + std::mem::size_of::<u16>();
 
     /// Appends a sphere.
     #[inline]
@@ -176,5 +185,20 @@ impl Bed {
             .iter()
             .find(|p| !p.mobile && (p.start..p.end).contains(&index))
             .map_or(0.0, |p| p.frame_deg.to_radians())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reservation the machine cannot satisfy is an error, not an abort. `usize::MAX / 8`
+    /// spheres overflow the byte count of a `Vec<DVec3>`, so this fails before allocating.
+    #[test]
+    fn an_impossible_reservation_is_an_error() {
+        let e = Spheres::try_with_capacity(usize::MAX / 8).unwrap_err();
+        assert!(matches!(e, BedError::OutOfMemory { .. }), "{e:?}");
+        assert!(e.to_string().contains("cannot reserve"), "{e}");
+        assert_eq!(Spheres::try_with_capacity(3).unwrap().len(), 0);
     }
 }

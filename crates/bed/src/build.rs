@@ -21,24 +21,30 @@ use crate::spec::{
 /// staying far below any overlap a contact law would notice (µm for 8 mm spheres would be 1e-4).
 pub const OVERLAP_TOLERANCE: f64 = 1e-9;
 
-/// Largest number of spheres in a bed (indices are stored as `u32` in the neighbour grids).
-pub const MAX_SPHERES: usize = u32::MAX as usize - 1;
+/// Largest number of spheres in a bed (fixed and mobile together), checked before anything is
+/// allocated: 2 × 10⁸ spheres hold 6.8 GB (34 bytes a sphere) plus 3.2 GB of neighbour grid
+/// while checking overlaps — beyond any DEM run this crate feeds, so a larger count is taken for
+/// a typo (`nx: 60000, ny: 60000`) rather than an attempt to allocate ~120 GB. It also keeps
+/// every index of the neighbour grids (≤ 2n + 64 cells, stored as `u32`) far inside `u32`.
+pub const MAX_SPHERES: usize = 200_000_000;
 
 /// Reads, parses, builds and validates a bed file. Relative CSV paths are relative to the
 /// file's directory; semantic errors are prefixed with the file name.
 pub fn load(path: impl AsRef<Path>) -> Result<Bed> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let spec = BedSpec::from_file(path)?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    spec.build_in(base).map_err(|e| e.in_file(&file))
+    let text = std::fs::read_to_string(path).map_err(|e| BedError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    from_ron(&text, &file, path.parent().unwrap_or(Path::new(".")))
 }
 
 /// Parses and builds a bed from RON text; `file` names the source in messages and relative CSV
 /// paths are relative to `base_dir`.
 pub fn from_ron(text: &str, file: &str, base_dir: &Path) -> Result<Bed> {
     let spec = BedSpec::from_ron(text, file)?;
-    spec.build_in(base_dir).map_err(|e| e.in_file(file))
+    spec.build_in(base_dir).map_err(|e| e.located(file, text))
 }
 
 impl BedSpec {
@@ -68,13 +74,25 @@ impl BedSpec {
         let mut total: u128 = 0;
         for (i, piece) in self.pieces.iter().enumerate() {
             total += validate_piece(piece, lists[i].as_deref(), i)?;
-        }
-        if total > MAX_SPHERES as u128 {
-            return Err(BedError::TooMany {
-                what: "spheres in the bed",
-                count: total,
-                max: MAX_SPHERES as u128,
-            });
+            if total > MAX_SPHERES as u128 {
+                let field = match &piece.kind {
+                    PieceKind::HexLayer { .. } => {
+                        format!("pieces[{i}].kind.HexLayer (nx × ny × layers)")
+                    }
+                    PieceKind::Spheres { .. } => format!("pieces[{i}].kind.Spheres.spheres"),
+                    PieceKind::Csv { path } => format!("pieces[{i}].kind.Csv ({path})"),
+                };
+                return Err(BedError::TooMany {
+                    field,
+                    what: if i == 0 {
+                        "spheres"
+                    } else {
+                        "spheres (with the pieces before it)"
+                    },
+                    count: total,
+                    max: MAX_SPHERES as u128,
+                });
+            }
         }
         let mut materials: Vec<String> = Vec::new();
         let mut intern = |name: &str| -> Result<u16> {
@@ -83,6 +101,7 @@ impl BedSpec {
             }
             if materials.len() > u16::MAX as usize {
                 return Err(BedError::TooMany {
+                    field: format!("material {name:?}"),
                     what: "materials",
                     count: materials.len() as u128 + 1,
                     max: u16::MAX as u128 + 1,
@@ -91,6 +110,9 @@ impl BedSpec {
             materials.push(name.to_owned());
             Ok((materials.len() - 1) as u16)
         };
+        for (i, piece) in self.pieces.iter().enumerate() {
+            material_name(|| format!("pieces[{i}].material"), &piece.material)?;
+        }
         let (mut n_fixed, mut n_mobile) = (0usize, 0usize);
         for (i, piece) in self.pieces.iter().enumerate() {
             let n = count(piece, lists[i].as_deref()) as usize;
@@ -100,8 +122,8 @@ impl BedSpec {
                 n_fixed += n;
             }
         }
-        let mut fixed = Spheres::with_capacity(n_fixed);
-        let mut mobile = Spheres::with_capacity(n_mobile);
+        let mut fixed = Spheres::try_with_capacity(n_fixed)?;
+        let mut mobile = Spheres::try_with_capacity(n_mobile)?;
         let mut pieces = Vec::with_capacity(self.pieces.len());
         for (i, piece) in self.pieces.iter().enumerate() {
             let material = intern(&piece.material)?;
@@ -239,7 +261,7 @@ fn validate_perturbation(p: &Perturbation, nominal: &[f64], i: usize) -> Result<
             return Err(BedError::OutOfRange {
                 field: f(&format!("diameter.{name}.max")),
                 value: max,
-                valid: format!("finite and >= min = {min}"),
+                valid: format!("finite and >= min = {min:?}"),
             });
         }
         if needs_nominal {
@@ -247,7 +269,7 @@ fn validate_perturbation(p: &Perturbation, nominal: &[f64], i: usize) -> Result<
                 return Err(BedError::Invalid {
                     field: f(&format!("diameter.{name}")),
                     message: format!(
-                        "the nominal diameter {d} m (the {}) must lie in [min, max] = [{min}, {max}] m",
+                        "the nominal diameter {d:?} m (the {}) must lie in [min, max] = [{min:?}, {max:?}] m",
                         if name == "Normal" { "mean" } else { "median" }
                     ),
                 });
@@ -362,11 +384,24 @@ fn generate(
     let keep = piece.keep.as_ref();
     let cut = piece.cut.as_ref();
     let filtered = keep.is_some() || cut.is_some();
+    let mut k = 0usize;
     let mut emit = |c: DVec3, d: f64| -> Result<()> {
         let (c, d) = match perturber.as_mut() {
             Some(p) => p.apply(c, d)?,
             None => (c, d),
         };
+        // Finite inputs can still overflow: a layer's spacing times its index, a jitter added
+        // to a huge coordinate. Refuse them here, before any geometry sees an infinity.
+        let sphere = || format!("pieces[{i}].sphere[{k}]");
+        error::finite_vec(
+            || format!("{} (after layout and perturbation).centre", sphere()),
+            c,
+        )?;
+        error::positive(
+            || format!("{} (after layout and perturbation).diameter", sphere()),
+            d,
+        )?;
+        k += 1;
         if filtered && (keep.is_some_and(|r| !r.contains(c)) || cut.is_some_and(|r| r.contains(c)))
         {
             return Ok(());
@@ -525,12 +560,32 @@ fn build_wall(
             (WallShape::TriMesh(Box::new(mesh)), Pose::IDENTITY, material)
         }
     };
+    let kind = match w {
+        WallSpec::HalfSpace { .. } => "HalfSpace",
+        WallSpec::Cuboid { .. } => "Cuboid",
+        WallSpec::TriMesh { .. } => "TriMesh",
+    };
+    material_name(|| f(&format!("{kind}.material")), material)?;
     Ok(Wall {
         shape,
         pose,
         material: intern(material)?,
         spec: w.clone(),
     })
+}
+
+/// A material name must be non-empty and hold no comma, quote or line break, so that it is one
+/// field of the CSV export (`Bed::write_csv`) as written, unquoted.
+fn material_name(field: impl FnOnce() -> String, name: &str) -> Result<()> {
+    if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
+        return Err(BedError::Invalid {
+            field: field(),
+            message: format!(
+                "material name {name:?}: must be non-empty, without comma, double quote or line break"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Every pair of spheres (fixed and mobile) must not overlap by more than
@@ -606,23 +661,27 @@ fn check_overlaps(bed: &Bed) -> Result<()> {
     }
 }
 
+/// How deep a sphere (centre `c`, radius `r`) penetrates `wall`, when by more than
+/// [`OVERLAP_TOLERANCE`] × r; `None` when it is clear (or only touching).
+pub(crate) fn wall_penetration(wall: &Wall, c: DVec3, r: f64) -> Option<f64> {
+    let shape = wall.shape.as_shape();
+    let aabb = shape.compute_aabb(&wall.pose);
+    if c.cmplt(aabb.mins - DVec3::splat(r)).any() || c.cmpgt(aabb.maxs + DVec3::splat(r)).any() {
+        return None;
+    }
+    let solid = !matches!(wall.shape, WallShape::TriMesh(_));
+    let proj = shape.project_point(&wall.pose, c, solid);
+    let dist = proj.point.distance(c);
+    let depth = if proj.is_inside { r + dist } else { r - dist };
+    (depth > OVERLAP_TOLERANCE * r).then_some(depth)
+}
+
 /// No sphere may penetrate a wall by more than [`OVERLAP_TOLERANCE`] of its radius.
 fn check_walls(bed: &Bed) -> Result<()> {
     for (w, wall) in bed.walls.iter().enumerate() {
-        let shape = wall.shape.as_shape();
-        let aabb = shape.compute_aabb(&wall.pose);
-        let solid = !matches!(wall.shape, WallShape::TriMesh(_));
         for (mobile, spheres) in [(false, &bed.fixed), (true, &bed.mobile)] {
             for (k, (&c, &r)) in spheres.centres().iter().zip(spheres.radii()).enumerate() {
-                if c.cmplt(aabb.mins - DVec3::splat(r)).any()
-                    || c.cmpgt(aabb.maxs + DVec3::splat(r)).any()
-                {
-                    continue;
-                }
-                let proj = shape.project_point(&wall.pose, c, solid);
-                let dist = proj.point.distance(c);
-                let depth = if proj.is_inside { r + dist } else { r - dist };
-                if depth > OVERLAP_TOLERANCE * r {
+                if let Some(depth) = wall_penetration(wall, c, r) {
                     return Err(BedError::WallOverlap {
                         sphere: bed.sphere_id(mobile, k),
                         wall: w,

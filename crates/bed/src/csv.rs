@@ -1,7 +1,7 @@
 //! Sphere CSV files: `x,y,z,diameter` in metres, one sphere a line.
 //!
 //! Blank lines and lines starting with `#` are skipped; the first other line may be a header
-//! (it is one when its first field is not a number) and must then start with `x,y,z,diameter`;
+//! (it is one when its first field is `x`, any case) and must then start with `x,y,z,diameter`;
 //! columns after the fourth are ignored, so a file written by [`crate::Bed::write_csv`] reads
 //! back.
 
@@ -44,7 +44,9 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
         };
         if first {
             first = false;
-            if fields[0].parse::<f64>().is_err() {
+            // A header is recognised by its first field alone, so a typo in the first number
+            // (`0.0o1`) is reported as that bad number, not as a bad header.
+            if fields[0].eq_ignore_ascii_case(COLUMNS[0]) {
                 for (c, want) in COLUMNS.iter().enumerate() {
                     match fields.get(c) {
                         Some(got) if got.eq_ignore_ascii_case(want) => {}

@@ -46,6 +46,18 @@ pub enum BedError {
         /// What ron reported; it names the field for unknown and missing fields.
         message: String,
     },
+    /// A semantic error found after parsing a file, at the line and column of the field it names.
+    #[error("{file}:{line}:{column}: {source}")]
+    At {
+        /// The file.
+        file: String,
+        /// 1-based line of the field's value (or of its closest written parent).
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The error, naming the field.
+        source: Box<BedError>,
+    },
     /// A semantic error found after parsing a file: the file, then the error.
     #[error("{file}: {source}")]
     InFile {
@@ -55,7 +67,7 @@ pub enum BedError {
         source: Box<BedError>,
     },
     /// A number is NaN, infinite or outside its range.
-    #[error("{field} = {value}: must be {valid}")]
+    #[error("{field} = {value:?}: must be {valid}")]
     OutOfRange {
         /// The field, as a path into the specification (e.g. `pieces[0].kind.diameter`).
         field: String,
@@ -124,12 +136,39 @@ pub enum BedError {
         /// Penetration depth (m), > 0.
         depth: f64,
     },
+    /// The placed grain, at rest in its pocket (or in a pocket of the chain downstream that the
+    /// study needs), would penetrate a wall.
+    #[error(
+        "a grain of diameter {grain_diameter:?} m resting in pocket {pocket} ({}) would penetrate walls[{wall}] by {depth:e} m",
+        match link { None => "the start pocket".to_owned(), Some(k) => format!("chain[{k}], needed for placement.pockets_downstream") }
+    )]
+    GrainInWall {
+        /// Index of the pocket in `Bed::pockets`.
+        pocket: usize,
+        /// `None` for the start pocket, `Some(k)` for `Placement::chain[k]`.
+        link: Option<usize>,
+        /// Index of the wall in `BedSpec::walls`.
+        wall: usize,
+        /// Penetration depth (m), > 0.
+        depth: f64,
+        /// The grain diameter (m).
+        grain_diameter: f64,
+    },
+    /// Memory for the bed could not be reserved (the count was below the caps, but the
+    /// machine does not have the memory).
+    #[error("cannot reserve {bytes} bytes for {what}")]
+    OutOfMemory {
+        /// What the memory was for.
+        what: &'static str,
+        /// How many bytes were asked for.
+        bytes: u128,
+    },
     /// The bed has no fixed sphere to stand a grain on.
     #[error("the bed has no fixed spheres: every piece is empty, cut away or mobile")]
     Empty,
     /// The grain cannot touch all three supports at once: it falls through the gap between them.
     #[error(
-        "a grain of diameter {grain_diameter} m falls through the supports {supports:?}: it cannot touch all three at once"
+        "a grain of diameter {grain_diameter:?} m falls through the supports {supports:?}: it cannot touch all three at once"
     )]
     FallsThrough {
         /// Indices of the three fixed spheres.
@@ -140,7 +179,7 @@ pub enum BedError {
     /// The grain touches all three supports only with its weight outside their triangle, so it
     /// would roll off and rest on at most two.
     #[error(
-        "a grain of diameter {grain_diameter} m on the supports {supports:?} does not rest on all three: its weight falls outside their triangle, away from fixed sphere {support}"
+        "a grain of diameter {grain_diameter:?} m on the supports {supports:?} does not rest on all three: its weight falls outside their triangle, away from fixed sphere {support}"
     )]
     NotOnAllThree {
         /// Indices of the three fixed spheres.
@@ -152,7 +191,7 @@ pub enum BedError {
     },
     /// At the resting position the grain would overlap another sphere of the bed.
     #[error(
-        "a grain of diameter {grain_diameter} m on the supports {supports:?} would overlap {sphere} by {overlap:e} m"
+        "a grain of diameter {grain_diameter:?} m on the supports {supports:?} would overlap {sphere} by {overlap:e} m"
     )]
     Blocked {
         /// Indices of the three fixed spheres.
@@ -172,7 +211,7 @@ pub enum BedError {
     },
     /// No pocket of the bed can hold the grain.
     #[error(
-        "no pocket of the bed supports a grain of diameter {grain_diameter} m ({candidates} candidate triangles: {falls_through} let it fall through, {not_on_three} do not hold it on all three supports, {blocked} are blocked by another sphere)"
+        "no pocket of the bed supports a grain of diameter {grain_diameter:?} m ({candidates} candidate triangles: {falls_through} let it fall through, {not_on_three} do not hold it on all three supports, {blocked} are blocked by another sphere)"
     )]
     NoPocket {
         /// The grain diameter (m).
@@ -212,9 +251,11 @@ pub enum BedError {
         /// Pockets downstream that exist along the flow.
         available: usize,
     },
-    /// A count exceeds what the bed's index types hold.
-    #[error("{what}: {count} exceeds the maximum of {max}")]
+    /// A count exceeds what the bed can hold (see [`crate::MAX_SPHERES`]).
+    #[error("{field}: {count} {what} exceeds the maximum of {max}")]
     TooMany {
+        /// The field that asked for them (e.g. `pieces[0].kind.HexLayer (nx × ny × layers)`).
+        field: String,
         /// What is counted.
         what: &'static str,
         /// How many were asked for.
@@ -228,7 +269,43 @@ impl BedError {
     /// The error without the file wrapper: what went wrong, whatever file it was found in.
     pub fn root(&self) -> &BedError {
         match self {
-            BedError::InFile { source, .. } => source.root(),
+            BedError::InFile { source, .. } | BedError::At { source, .. } => source.root(),
+            other => other,
+        }
+    }
+
+    /// The field path into the specification that the error names, if it names one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            BedError::OutOfRange { field, .. }
+            | BedError::BadVector { field, .. }
+            | BedError::Invalid { field, .. }
+            | BedError::NoSuchPocket { field, .. }
+            | BedError::TooMany { field, .. } => Some(field),
+            BedError::InFile { source, .. } | BedError::At { source, .. } => source.field(),
+            _ => None,
+        }
+    }
+
+    /// Wraps a semantic error with its file and, when it names a field written in `text`, the
+    /// line and column of that field.
+    pub(crate) fn located(self, file: &str, text: &str) -> BedError {
+        match self.in_file(file) {
+            BedError::InFile { file, source } => {
+                let at = source
+                    .field()
+                    .map(|f| f.split(' ').next().unwrap_or(f).to_owned())
+                    .and_then(|f| crate::locate::FieldMap::new(text).locate(&f));
+                match at {
+                    Some((line, column)) => BedError::At {
+                        file,
+                        line,
+                        column,
+                        source,
+                    },
+                    None => BedError::InFile { file, source },
+                }
+            }
             other => other,
         }
     }
@@ -239,7 +316,8 @@ impl BedError {
             e @ (BedError::Syntax { .. }
             | BedError::Io { .. }
             | BedError::Csv { .. }
-            | BedError::InFile { .. }) => e,
+            | BedError::InFile { .. }
+            | BedError::At { .. }) => e,
             other => BedError::InFile {
                 file: file.to_owned(),
                 source: Box::new(other),

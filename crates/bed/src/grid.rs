@@ -27,20 +27,35 @@ impl Grid {
             hi = DVec3::ZERO;
         }
         let extent = hi - lo;
+        // At most about 2n + 64 cells, so every cell index and count fits in `u32` for every
+        // bed below `MAX_SPHERES`.
+        let max_cells = 2 * n + 64;
         let mut cell = if cell.is_finite() && cell > 0.0 {
             cell
         } else {
             extent.max_element().max(1.0)
         };
-        let max_cells = 2.0 * n as f64 + 64.0;
         let dims_for =
             |cell: f64| -> [f64; 3] { (extent / cell).floor().to_array().map(|d| d + 1.0) };
         let mut dims = dims_for(cell);
-        while dims[0] * dims[1] * dims[2] > max_cells {
+        // With a finite extent a growing cell reaches one cell per axis (if the cell overflows
+        // to infinity, extent / cell = 0: one cell). An infinite extent (points spread over more
+        // than the f64 range, e.g. at ±1e308) gives NaN, handled below.
+        while extent.is_finite() && dims[0] * dims[1] * dims[2] > max_cells as f64 {
             cell *= 1.5;
             dims = dims_for(cell);
         }
-        let dims = dims.map(|d| d as usize);
+        // `as usize` saturates and maps NaN to 0; the clamp keeps every axis in [1, max_cells].
+        let mut dims = dims.map(|d| (d as usize).clamp(1, max_cells));
+        let fits = dims[0]
+            .checked_mul(dims[1])
+            .and_then(|a| a.checked_mul(dims[2]))
+            .is_some_and(|c| c <= max_cells);
+        if !extent.is_finite() || !fits {
+            // One cell is always correct: every query then scans every point.
+            dims = [1; 3];
+            cell = f64::INFINITY;
+        }
         let ncells = dims[0] * dims[1] * dims[2];
         let inv_cell = 1.0 / cell;
         let mut grid = Grid {
@@ -108,5 +123,45 @@ impl Grid {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every point a query must find, by brute force, for points whose extent overflows f64.
+    #[test]
+    fn points_spread_over_more_than_the_f64_range_get_one_cell() {
+        let pts = [
+            DVec3::new(1e308, 0.0, 0.0),
+            DVec3::new(-1e308, 0.0, 0.0),
+            DVec3::new(0.0, -1.7e308, 1.7e308),
+        ];
+        for cell in [0.008, f64::INFINITY, f64::NAN, 0.0] {
+            let g = Grid::new(pts.len(), |i| pts[i], cell);
+            assert_eq!(g.dims, [1, 1, 1]);
+            for p in pts {
+                let mut found = Vec::new();
+                g.query(p, 0.004, |i| found.push(i));
+                found.sort_unstable();
+                assert_eq!(found, [0, 1, 2]);
+            }
+        }
+    }
+
+    /// A finite but huge extent with a tiny cell stays within the cell budget.
+    #[test]
+    fn the_cell_budget_holds_for_huge_finite_extents() {
+        let pts = [DVec3::ZERO, DVec3::splat(1e300)];
+        let g = Grid::new(2, |i| pts[i], 1e-300);
+        assert!(
+            g.dims.iter().product::<usize>() <= 2 * 2 + 64,
+            "{:?}",
+            g.dims
+        );
+        let mut found = Vec::new();
+        g.query(pts[1], 1.0, |i| found.push(i));
+        assert!(found.contains(&1));
     }
 }

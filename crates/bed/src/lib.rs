@@ -8,8 +8,8 @@
 //! spheres as structure-of-arrays ([`Spheres`]: centre, radius, material index), walls, material
 //! names, and — with a placement — every [`Pocket`] for that grain, the chosen one, the flow, the
 //! downstream pivot and the [chain](Placement::chain) of pockets downstream. Building checks that
-//! no spheres overlap, no sphere penetrates a wall, the grain is supported and the bed is long
-//! enough for the displacement asked for.
+//! no spheres overlap, no sphere penetrates a wall, the grain is supported and clear of the
+//! walls, and the bed is long enough for the displacement asked for.
 //!
 //! This crate does not depend on the pivot model: a [`Placement`] hands over plain data (support
 //! centres and radii, resting centre, downstream pair) for the runner to pass on.
@@ -51,6 +51,7 @@ pub mod csv;
 pub mod error;
 mod export;
 mod grid;
+pub mod locate;
 pub mod pocket;
 mod region;
 pub mod rng;

@@ -5,7 +5,10 @@
 //! - A **pocket** for a grain of diameter D is a triple of fixed spheres on which the grain, tangent
 //!   to all three, rests stably under gravity (−z): its centre projects strictly inside the
 //!   triangle of the three support centres (so all three push on it), and it overlaps no other
-//!   sphere of the bed (fixed or mobile). Only mutually near triples are examined: two supports
+//!   sphere of the bed (fixed or mobile). A grain that also touches further fixed spheres below
+//!   its centre rests on all of them (its centre may then lie on an edge of each triangle, as on
+//!   a square bed): it must project inside their convex hull, and the pocket lists the
+//!   best-conditioned triple. Only mutually near triples are examined: two supports
 //!   must be closer than the sum of their radii plus D (else the grain falls between them). On a
 //!   hexagonal layer this yields exactly the triangles of the top layer, both orientations.
 //! - The **resting position** is the solution of the trilateration |P − Bᵢ| = r₁ + rᵢ above the
@@ -21,7 +24,7 @@ use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::bed::Bed;
-use crate::build::OVERLAP_TOLERANCE;
+use crate::build::{OVERLAP_TOLERANCE, wall_penetration};
 use crate::error::{self, BedError, Result};
 use crate::grid::Grid;
 use crate::spec::{Flow, PlacementSpec, PocketChoice};
@@ -37,24 +40,28 @@ pub const INSIDE_TOLERANCE: f64 = 1e-9;
 pub const RAY_TOLERANCE: f64 = 1e-9;
 
 /// Two pockets whose resting centres are closer than this fraction of the grain diameter are
-/// one resting place (a grain touching four or more spheres, e.g. at a vacant lattice site):
-/// only the first, by support indices, is listed. Rounding puts coincident centres ~1e-16 apart.
+/// one resting place (a grain touching four or more spheres, e.g. on a square bed or at a vacant
+/// lattice site): it is listed once. Rounding puts coincident centres ~1e-16 apart.
 pub const SAME_REST_TOLERANCE: f64 = 1e-9;
 
 /// Removes later pockets whose resting centre coincides (within `tol`) with an earlier one.
+/// The resting centres are binned in a [`Grid`] and only neighbouring cells are compared, so
+/// this is linear in the number of pockets (an x-sorted sweep was quadratic on aligned layers,
+/// where ~2·ny resting centres share each x).
 fn dedupe(pockets: &mut Vec<Pocket>, tol: f64) {
-    let mut order: Vec<usize> = (0..pockets.len()).collect();
-    order.sort_by(|&a, &b| pockets[a].rest.x.total_cmp(&pockets[b].rest.x));
-    let mut drop = vec![false; pockets.len()];
-    for (n, &i) in order.iter().enumerate() {
-        for &j in &order[n + 1..] {
-            if pockets[j].rest.x - pockets[i].rest.x > tol {
-                break;
+    let n = pockets.len();
+    if n < 2 {
+        return;
+    }
+    let grid = Grid::new(n, |i| pockets[i].rest, tol);
+    let mut drop = vec![false; n];
+    for i in 0..n {
+        let pi = pockets[i].rest;
+        grid.query(pi, tol, |j| {
+            if j > i && pi.distance(pockets[j].rest) <= tol {
+                drop[j] = true;
             }
-            if pockets[i].rest.distance(pockets[j].rest) <= tol {
-                drop[i.max(j)] = true;
-            }
-        }
+        });
     }
     let mut k = 0;
     pockets.retain(|_| {
@@ -158,8 +165,8 @@ impl Placement {
     /// centre, measured in the vertical plane across the pivot, upstream side. Equal spheres on
     /// a regular pocket, flow across an edge: atan(2√2).
     pub fn pivot_angle(&self) -> f64 {
-        let (v, downstream) = self.pivot_arm();
-        v.z.atan2(-v.dot(downstream))
+        let (v, downstream, up) = self.pivot_arm();
+        v.dot(up).atan2(-v.dot(downstream))
     }
 
     /// Distance from the pivot to the grain's centre (m): R = √(r₁(r₁ + 2r₂)) for a regular
@@ -168,20 +175,52 @@ impl Placement {
         self.pivot_arm().0.length()
     }
 
-    /// The vector pivot → grain centre, and the horizontal downstream direction across the pivot.
-    fn pivot_arm(&self) -> (DVec3, DVec3) {
+    /// The vector pivot → grain centre, the downstream direction across the pivot, and up, in
+    /// the plane normal to the pivot axis.
+    fn pivot_arm(&self) -> (DVec3, DVec3, DVec3) {
         let p = self.pocket.rest;
         match self.downstream {
             Downstream::Edge { supports: [a, b] } => {
                 let (b1, b2) = (self.pocket.centres[a], self.pocket.centres[b]);
                 let axis = (b2 - b1).normalize_or_zero();
                 let foot = b1 + (p - b1).dot(axis) * axis;
-                let across = self.flow - self.flow.dot(axis) * axis;
-                let across = DVec3::new(across.x, across.y, 0.0).normalize_or(self.flow);
-                (p - foot, across)
+                // Measure in the plane normal to the axis (tilted when the supports differ in
+                // height), as `entrain_pivot::Pivot` does: `up` is the vertical without its part
+                // along the axis, `across` the downstream normal to both.
+                let up = (DVec3::Z - DVec3::Z.dot(axis) * axis).normalize_or(DVec3::Z);
+                let mut across = up.cross(axis);
+                if across.dot(foot - p) < 0.0 {
+                    across = -across;
+                }
+                (p - foot, across, up)
             }
-            Downstream::Vertex { support } => (p - self.pocket.centres[support], self.flow),
+            Downstream::Vertex { support } => {
+                (p - self.pocket.centres[support], self.flow, DVec3::Z)
+            }
         }
+    }
+
+    /// The start pocket as the rolling-pivot model sees it: its supports, the grain at rest and
+    /// the flow handed to [`entrain_pivot::Pivot::from_pocket`] (statics pick the pivot; on a
+    /// regular pocket the same edge or vertex as [`Placement::downstream`]). `density` in kg/m³.
+    pub fn pivot(&self, density: f64) -> Result<entrain_pivot::Pivot, BedError> {
+        let sphere = |c: DVec3, r: f64| entrain_pivot::Sphere {
+            center: c,
+            radius: r,
+        };
+        let pocket = entrain_pivot::Pocket {
+            grain: sphere(self.pocket.rest, 0.5 * self.spec.grain_diameter),
+            supports: [0, 1, 2].map(|m| sphere(self.pocket.centres[m], self.pocket.radii[m])),
+        };
+        let invalid = |e: entrain_pivot::PivotError| BedError::Invalid {
+            field: "placement".into(),
+            message: format!("the rolling-pivot model refuses the start pocket: {e}"),
+        };
+        let setting = entrain_pivot::Setting {
+            flow: self.flow,
+            ..entrain_pivot::Setting::horizontal(0.0, density).map_err(invalid)?
+        };
+        entrain_pivot::Pivot::from_pocket(&pocket, &setting).map_err(invalid)
     }
 
     /// Which pocket of the path a grain centre is nearest to, horizontally: 0 is the start
@@ -253,6 +292,79 @@ fn barycentric(t: [DVec2; 3], p: DVec2) -> Option<[f64; 3]> {
     let l0 = cross2(t[1] - p, t[2] - p) / area;
     let l1 = cross2(t[2] - p, t[0] - p) / area;
     Some([l0, l1, 1.0 - l0 - l1])
+}
+
+/// At most this many supports of one pocket are searched for its best triangle (O(n³)).
+const MAX_SUPPORTS: usize = 24;
+
+/// Whether `p` is inside the convex hull of `pts` by more than [`INSIDE_TOLERANCE`] × each hull
+/// edge's length (the same margin as a barycentric coordinate, for an edge of the hull).
+fn strictly_inside_hull(pts: &[DVec2], p: DVec2) -> bool {
+    // Andrew's monotone chain, counter-clockwise, collinear points dropped.
+    let mut sorted: Vec<DVec2> = pts.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    if sorted.len() < 3 {
+        return false;
+    }
+    let mut hull: Vec<DVec2> = Vec::with_capacity(2 * sorted.len());
+    for pass in 0..2 {
+        let floor = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(sorted.iter())
+        } else {
+            Box::new(sorted.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= floor + 2
+                && cross2(
+                    hull[hull.len() - 1] - hull[hull.len() - 2],
+                    q - hull[hull.len() - 2],
+                ) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return false;
+    }
+    (0..hull.len()).all(|e| {
+        let (a, b) = (hull[e], hull[(e + 1) % hull.len()]);
+        let len = (b - a).length();
+        // cross / len is p's distance inside the edge line.
+        cross2(b - a, p - a) > INSIDE_TOLERANCE * len * len
+    })
+}
+
+/// Among the triples of `ids` (ascending, centres `pts` seen from above) whose triangle holds
+/// `p` (every barycentric coordinate ≥ −[`INSIDE_TOLERANCE`]), the best conditioned: largest
+/// 4√3 × area / (sum of squared edges) (1 for equilateral), ties (within 1e-12) to the first in
+/// index order. `None` if no triangle holds `p`.
+fn best_triple(ids: &[usize], pts: &[DVec2], p: DVec2) -> Option<[usize; 3]> {
+    let n = ids.len();
+    let mut best: Option<(f64, [usize; 3])> = None;
+    for a in 0..n {
+        for b in a + 1..n {
+            for c in b + 1..n {
+                let t = [pts[a], pts[b], pts[c]];
+                let Some(l) = barycentric(t, p) else { continue };
+                if l.iter().any(|&x| x.is_nan() || x < -INSIDE_TOLERANCE) {
+                    continue;
+                }
+                let area = cross2(t[1] - t[0], t[2] - t[0]).abs() * 0.5;
+                let edges = (t[1] - t[0]).length_squared()
+                    + (t[2] - t[1]).length_squared()
+                    + (t[0] - t[2]).length_squared();
+                let q = 4.0 * 3f64.sqrt() * area / edges;
+                if best.is_none_or(|(bq, _)| q > bq + 1e-12) {
+                    best = Some((q, [ids[a], ids[b], ids[c]]));
+                }
+            }
+        }
+    }
+    best.map(|(_, s)| s)
 }
 
 /// All spheres of a bed (fixed first, then mobile) in one grid, for one grain diameter.
@@ -330,8 +442,15 @@ impl<'a> Surface<'a> {
         (offsets, adj)
     }
 
-    /// The resting centre on three fixed spheres, or why there is none.
-    fn rest(&self, s: [usize; 3]) -> std::result::Result<DVec3, Reject> {
+    /// The resting centre on three fixed spheres and the pocket's representative supports, or
+    /// why there is none.
+    ///
+    /// When the grain at rest also touches other fixed spheres below its centre (within
+    /// [`OVERLAP_TOLERANCE`], e.g. four co-circular spheres of a square bed, on whose shared
+    /// diagonal it rests with a barycentric coordinate 0 in every triple), it rests on all of
+    /// them: it is accepted when its centre projects strictly inside their convex hull, and the
+    /// supports reported are the best-conditioned triangle among them (see [`best_triple`]).
+    fn rest(&self, s: [usize; 3]) -> std::result::Result<(DVec3, [usize; 3]), Reject> {
         let b = s.map(|i| self.centre(i));
         let rho = s.map(|i| self.r1 + self.radius(i));
         let p = trilaterate(b, rho)?;
@@ -342,27 +461,55 @@ impl<'a> Surface<'a> {
             .enumerate()
             .min_by(|a, b| a.1.total_cmp(b.1))
             .unwrap_or((0, &0.0));
-        if lmin.is_nan() || lmin <= INSIDE_TOLERANCE {
+        // Clearly outside the triangle: no other support can help (the grain leans out).
+        if lmin.is_nan() || lmin < -INSIDE_TOLERANCE {
             return Err(Reject::NotOnAllThree(s[m]));
         }
         let mut worst: Option<(usize, f64)> = None;
+        let mut also: Vec<usize> = Vec::new();
         self.grid.query(p, self.r1 + self.rmax, |q| {
             if q < self.nf && s.contains(&q) {
                 return;
             }
+            let c = self.centre(q);
             let sum = self.r1 + self.radius(q);
-            let d2 = p.distance_squared(self.centre(q));
-            if d2 < sum * sum {
+            let d2 = p.distance_squared(c);
+            let reach = sum * (1.0 + OVERLAP_TOLERANCE);
+            if d2 < reach * reach {
                 let overlap = sum - d2.sqrt();
-                if overlap > OVERLAP_TOLERANCE * sum && worst.is_none_or(|w| overlap > w.1) {
-                    worst = Some((q, overlap));
+                if overlap > OVERLAP_TOLERANCE * sum {
+                    if worst.is_none_or(|w| overlap > w.1) {
+                        worst = Some((q, overlap));
+                    }
+                } else if q < self.nf && c.z < p.z {
+                    // Tangent within the tolerance, below the centre: another support.
+                    also.push(q);
                 }
             }
         });
-        match worst {
-            Some((q, overlap)) => Err(Reject::Blocked(q, overlap)),
-            None => Ok(p),
+        if let Some((q, overlap)) = worst {
+            return Err(Reject::Blocked(q, overlap));
         }
+        if also.is_empty() {
+            return if lmin > INSIDE_TOLERANCE {
+                Ok((p, s))
+            } else {
+                Err(Reject::NotOnAllThree(s[m]))
+            };
+        }
+        also.extend_from_slice(&s);
+        also.sort_unstable();
+        also.dedup();
+        if also.len() > MAX_SUPPORTS {
+            // Contrived (dozens of spheres co-spherical to 1e-9): keep the first that found it.
+            also.clear();
+            also.extend_from_slice(&s);
+        }
+        let pts: Vec<DVec2> = also.iter().map(|&q| self.centre(q).truncate()).collect();
+        if !strictly_inside_hull(&pts, p.truncate()) {
+            return Err(Reject::NotOnAllThree(s[m]));
+        }
+        Ok((p, best_triple(&also, &pts, p.truncate()).unwrap_or(s)))
     }
 
     fn id(&self, q: usize) -> crate::error::SphereId {
@@ -415,7 +562,7 @@ impl Bed {
                     candidates += 1;
                     let s = [i, j as usize, k as usize];
                     match surface.rest(s) {
-                        Ok(rest) => pockets.push(Pocket {
+                        Ok((rest, s)) => pockets.push(Pocket {
                             supports: s,
                             centres: s.map(|q| surface.centre(q)),
                             radii: s.map(|q| surface.radius(q)),
@@ -430,6 +577,9 @@ impl Bed {
             }
         }
         dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter);
+        // A pocket on more than three supports reports its best triple, which need not be the
+        // triple that found it: restore the order by supports.
+        pockets.sort_by_key(|p| p.supports);
         if pockets.is_empty() {
             return Err(BedError::NoPocket {
                 grain_diameter,
@@ -458,7 +608,7 @@ impl Bed {
             return Err(BedError::Degenerate { supports });
         }
         let surface = Surface::new(self, grain_diameter);
-        surface.rest(supports).map_err(|r| match r {
+        surface.rest(supports).map(|(p, _)| p).map_err(|r| match r {
             Reject::FallsThrough => BedError::FallsThrough {
                 supports,
                 grain_diameter,
@@ -504,70 +654,82 @@ impl Bed {
 
     /// [`Bed::place`] with the pockets for `spec.grain_diameter` already found.
     pub(crate) fn place_in(&self, pockets: &[Pocket], spec: &PlacementSpec) -> Result<Placement> {
-        let index = self.choose(pockets, spec)?;
-        let pocket = pockets[index];
-        let p = pocket.rest.truncate();
-        let t = pocket.centres.map(|c| c.truncate());
-        let scale =
-            ((t[1] - t[0]).length() + (t[2] - t[1]).length() + (t[0] - t[2]).length()) / 3.0;
-        // Outward normal (seen from above) of the edge opposite corner e.
-        let normal = |e: usize| {
-            let (a, b) = (t[(e + 1) % 3], t[(e + 2) % 3]);
-            let n = (b - a).perp().normalize();
-            if (t[e] - a).dot(n) > 0.0 { -n } else { n }
-        };
-        let pick = |scores: [f64; 3], what: &str| -> Result<usize> {
-            let mut order = [0, 1, 2];
-            order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
-            if scores[order[0]] - scores[order[1]] <= RAY_TOLERANCE {
-                return Err(BedError::AmbiguousFlow {
-                    message: format!(
-                        "two {what}s of pocket {index} (supports {:?}) are equally near the direction asked for; change near_deg or choose a pocket of the other orientation",
-                        pocket.supports
-                    ),
-                });
-            }
-            Ok(order[0])
-        };
-        let dir = |deg: f64| {
-            let (s, c) = deg.to_radians().sin_cos();
-            DVec2::new(c, s)
-        };
-        let u = match spec.flow {
-            Flow::Angle { deg } => dir(deg),
-            Flow::PerpendicularToEdge { near_deg } => {
-                let want = dir(near_deg);
-                let e = pick([0, 1, 2].map(|e| normal(e).dot(want)), "edge")?;
-                normal(e)
-            }
-            Flow::TowardsVertex { near_deg } => {
-                let want = dir(near_deg);
-                let to = [0, 1, 2].map(|m| (t[m] - p).normalize());
-                to[pick(to.map(|v| v.dot(want)), "support")?]
-            }
-        };
-        // Where the ray p + s u leaves the triangle: the nearest edge line it crosses outwards.
-        let mut exits: Vec<(f64, usize)> = (0..3)
-            .filter_map(|e| {
-                let n = normal(e);
-                let un = u.dot(n);
-                (un > 0.0).then(|| ((t[(e + 1) % 3] - p).dot(n) / un, e))
-            })
-            .collect();
-        exits.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (t_exit, e0) = exits[0];
-        let downstream = match exits.get(1) {
-            Some(&(t1, e1)) if t1 - t_exit <= RAY_TOLERANCE * scale => Downstream::Vertex {
-                support: 3 - e0 - e1,
+        let (
+            index,
+            FlowAt {
+                u,
+                downstream,
+                t_exit,
+                scale,
             },
-            _ => {
-                let (a, b) = ((e0 + 1) % 3, (e0 + 2) % 3);
-                Downstream::Edge {
-                    supports: [a.min(b), a.max(b)],
+        ) = match spec.pocket {
+            // The most central pocket on which the flow is unambiguous: e.g. the default
+            // `PerpendicularToEdge(near_deg: 90.0)` ties on every `PlusY` pocket of a layer, so
+            // on a layer whose central pocket is `PlusY` the nearest `MinusY` one is taken.
+            PocketChoice::Central => {
+                let order = self.central_order(pockets, spec)?;
+                let mut first_err = None;
+                let mut found = None;
+                for i in order {
+                    match resolve_flow(pockets, i, spec.flow) {
+                        Ok(f) => {
+                            found = Some((i, f));
+                            break;
+                        }
+                        Err(e) => {
+                            first_err.get_or_insert(e);
+                        }
+                    }
+                }
+                match (found, first_err) {
+                    (Some(f), _) => f,
+                    (None, Some(e)) => return Err(e),
+                    // `central_order` is never empty.
+                    (None, None) => return Err(self.no_orientation(spec)),
                 }
             }
+            _ => {
+                let index = self.choose(pockets, spec)?;
+                (index, resolve_flow(pockets, index, spec.flow)?)
+            }
         };
-        let chain = chain(pockets, index, p, u, t_exit, scale);
+        let pocket = pockets[index];
+        let p = pocket.rest.truncate();
+        // The grain must fit at rest, against the walls too: in the start pocket, and along the
+        // chain, which ends before the first pocket where a wall is in the way.
+        let r1 = 0.5 * spec.grain_diameter;
+        let in_wall = |c: DVec3| {
+            self.walls
+                .iter()
+                .enumerate()
+                .find_map(|(w, wall)| wall_penetration(wall, c, r1).map(|depth| (w, depth)))
+        };
+        if let Some((wall, depth)) = in_wall(pocket.rest) {
+            return Err(BedError::GrainInWall {
+                pocket: index,
+                link: None,
+                wall,
+                depth,
+                grain_diameter: spec.grain_diameter,
+            });
+        }
+        let mut chain = chain(pockets, index, p, u, t_exit, scale);
+        if let Some((k, (wall, depth))) = chain
+            .iter()
+            .enumerate()
+            .find_map(|(k, l)| in_wall(l.rest).map(|hit| (k, hit)))
+        {
+            if k < spec.pockets_downstream {
+                return Err(BedError::GrainInWall {
+                    pocket: chain[k].pocket,
+                    link: Some(k),
+                    wall,
+                    depth,
+                    grain_diameter: spec.grain_diameter,
+                });
+            }
+            chain.truncate(k);
+        }
         if chain.len() < spec.pockets_downstream {
             return Err(BedError::BedTooSmall {
                 pocket: index,
@@ -584,6 +746,36 @@ impl Bed {
             downstream,
             chain,
         })
+    }
+
+    /// Pockets of the requested orientation by horizontal distance of their resting centre to
+    /// the centre of the box around all resting centres, nearest first (ties: lower index).
+    /// Never empty on success.
+    fn central_order(&self, pockets: &[Pocket], spec: &PlacementSpec) -> Result<Vec<usize>> {
+        let (lo, hi) = pockets.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), q| (lo.min(q.rest.truncate()), hi.max(q.rest.truncate())),
+        );
+        let centre = 0.5 * lo + 0.5 * hi;
+        let mut order: Vec<(f64, usize)> = (0..pockets.len())
+            .filter(|&i| spec.orientation.is_none_or(|o| pockets[i].orientation == o))
+            .map(|i| ((pockets[i].rest.truncate() - centre).length_squared(), i))
+            .collect();
+        if order.is_empty() {
+            return Err(self.no_orientation(spec));
+        }
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        Ok(order.into_iter().map(|(_, i)| i).collect())
+    }
+
+    fn no_orientation(&self, spec: &PlacementSpec) -> BedError {
+        BedError::NoSuchPocket {
+            field: "placement.orientation".into(),
+            message: format!(
+                "no pocket has orientation {:?} for a grain of diameter {:?} m",
+                spec.orientation, spec.grain_diameter
+            ),
+        }
     }
 
     /// The index of the pocket `spec.pocket` designates.
@@ -605,7 +797,7 @@ impl Bed {
                 .ok_or_else(|| BedError::NoSuchPocket {
                     field: "placement.orientation".into(),
                     message: format!(
-                        "no pocket has orientation {:?} for a grain of diameter {d} m",
+                        "no pocket has orientation {:?} for a grain of diameter {d:?} m",
                         spec.orientation
                     ),
                 })
@@ -615,18 +807,12 @@ impl Bed {
             PocketChoice::Index(i) => Err(BedError::NoSuchPocket {
                 field: "placement.pocket".into(),
                 message: format!(
-                    "Index({i}): the bed has {n} pockets for a grain of diameter {d} m (indices 0 to {})",
+                    "Index({i}): the bed has {n} pockets for a grain of diameter {d:?} m (indices 0 to {})",
                     n - 1
                 ),
             }),
             PocketChoice::Nearest(p) => nearest(p.truncate()),
-            PocketChoice::Central => {
-                let (lo, hi) = pockets.iter().fold(
-                    (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-                    |(lo, hi), q| (lo.min(q.rest.truncate()), hi.max(q.rest.truncate())),
-                );
-                nearest(0.5 * (lo + hi))
-            }
+            PocketChoice::Central => Ok(self.central_order(pockets, spec)?[0]),
             PocketChoice::Supports(s) => {
                 let mut sorted = s;
                 sorted.sort_unstable();
@@ -646,7 +832,7 @@ impl Bed {
                         Err(BedError::NoSuchPocket {
                             field: "placement.pocket.Supports".into(),
                             message: format!(
-                                "fixed spheres {sorted:?} are not mutual neighbours for a grain of diameter {d} m"
+                                "fixed spheres {sorted:?} are not mutual neighbours for a grain of diameter {d:?} m"
                             ),
                         })
                     })
@@ -717,4 +903,149 @@ fn chain(
         }
     }
     links
+}
+
+/// The flow resolved on one pocket: direction, downstream side, where the ray leaves the
+/// triangle, and the triangle's mean edge length.
+struct FlowAt {
+    u: DVec2,
+    downstream: Downstream,
+    t_exit: f64,
+    scale: f64,
+}
+
+/// Resolves `flow` on pocket `index`: the direction, and where the ray from the resting centre
+/// leaves the pocket's triangle. A tie between two edges or supports is `AmbiguousFlow`.
+fn resolve_flow(pockets: &[Pocket], index: usize, flow: Flow) -> Result<FlowAt> {
+    let pocket = pockets[index];
+    let p = pocket.rest.truncate();
+    let t = pocket.centres.map(|c| c.truncate());
+    let scale = ((t[1] - t[0]).length() + (t[2] - t[1]).length() + (t[0] - t[2]).length()) / 3.0;
+    // Outward normal (seen from above) of the edge opposite corner e.
+    let normal = |e: usize| {
+        let (a, b) = (t[(e + 1) % 3], t[(e + 2) % 3]);
+        let n = (b - a).perp().normalize();
+        if (t[e] - a).dot(n) > 0.0 { -n } else { n }
+    };
+    let pick = |scores: [f64; 3], what: &str| -> Result<usize> {
+        let mut order = [0, 1, 2];
+        order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]));
+        if scores[order[0]] - scores[order[1]] <= RAY_TOLERANCE {
+            return Err(BedError::AmbiguousFlow {
+                message: format!(
+                    "two {what}s of pocket {index} (supports {:?}) are equally near the direction asked for; change near_deg or choose a pocket of the other orientation",
+                    pocket.supports
+                ),
+            });
+        }
+        Ok(order[0])
+    };
+    let dir = |deg: f64| {
+        let (s, c) = deg.to_radians().sin_cos();
+        DVec2::new(c, s)
+    };
+    let u = match flow {
+        Flow::Angle { deg } => dir(deg),
+        Flow::PerpendicularToEdge { near_deg } => {
+            let want = dir(near_deg);
+            let e = pick([0, 1, 2].map(|e| normal(e).dot(want)), "edge")?;
+            normal(e)
+        }
+        Flow::TowardsVertex { near_deg } => {
+            let want = dir(near_deg);
+            let to = [0, 1, 2].map(|m| (t[m] - p).normalize());
+            to[pick(to.map(|v| v.dot(want)), "support")?]
+        }
+    };
+    // Where the ray p + s u leaves the triangle: the nearest edge line it crosses outwards.
+    let mut exits: Vec<(f64, usize)> = (0..3)
+        .filter_map(|e| {
+            let n = normal(e);
+            let un = u.dot(n);
+            (un > 0.0).then(|| ((t[(e + 1) % 3] - p).dot(n) / un, e))
+        })
+        .collect();
+    exits.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let Some(&(t_exit, e0)) = exits.first() else {
+        return Err(BedError::Invalid {
+            field: "placement.flow".into(),
+            message: format!("the flow leaves no edge of pocket {index}"),
+        });
+    };
+    if t_exit <= RAY_TOLERANCE * scale {
+        // The grain is on this triangle's edge: a pocket on four or more supports (e.g. a
+        // square bed), represented by one triangle of them, and the flow crosses the
+        // triangle's inner edge — no pivot pair of the triangle is downstream.
+        return Err(BedError::Invalid {
+            field: "placement.flow".into(),
+            message: format!(
+                "pocket {index} holds the grain on more than three supports and the flow leaves its triangle {:?} through the edge the grain sits on, inside the pocket; choose another flow (e.g. Angle across an outer edge of that triangle) or another pocket",
+                pocket.supports
+            ),
+        });
+    }
+    let downstream = match exits.get(1) {
+        Some(&(t1, e1)) if t1 - t_exit <= RAY_TOLERANCE * scale => Downstream::Vertex {
+            support: 3 - e0 - e1,
+        },
+        _ => {
+            let (a, b) = ((e0 + 1) % 3, (e0 + 2) % 3);
+            Downstream::Edge {
+                supports: [a.min(b), a.max(b)],
+            }
+        }
+    };
+    Ok(FlowAt {
+        u,
+        downstream,
+        t_exit,
+        scale,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pocket(rest: DVec3) -> Pocket {
+        Pocket {
+            supports: [0, 1, 2],
+            centres: [DVec3::ZERO; 3],
+            radii: [1.0; 3],
+            rest,
+            orientation: Orientation::PlusY,
+        }
+    }
+
+    /// The binned `dedupe` keeps exactly what the all-pairs definition keeps: a pocket is dropped
+    /// when an earlier one (by index) rests within `tol` of it. Points on an aligned lattice
+    /// (many equal x, the review's quadratic case) with exact and near duplicates.
+    #[test]
+    fn dedupe_matches_the_all_pairs_definition() {
+        let tol = 1e-9;
+        let mut rests = Vec::new();
+        for k in 0..400u32 {
+            let (i, j) = (f64::from(k % 4), f64::from(k / 4));
+            let base = DVec3::new(i * 0.01, j * 0.007, 0.005);
+            rests.push(base);
+            if k % 3 == 0 {
+                rests.push(base + DVec3::new(0.0, 0.4 * tol, 0.0)); // duplicate
+            }
+            if k % 5 == 0 {
+                rests.push(base + DVec3::new(0.0, 0.0, 3.0 * tol)); // distinct
+            }
+        }
+        // Interleave so duplicates are far apart in index order.
+        rests.reverse();
+        let mut pockets: Vec<Pocket> = rests.iter().map(|&r| pocket(r)).collect();
+        let n = rests.len();
+        let keep: Vec<DVec3> = (0..n)
+            .filter(|&j| (0..j).all(|i| rests[i].distance(rests[j]) > tol))
+            .map(|j| rests[j])
+            .collect();
+        dedupe(&mut pockets, tol);
+        let got: Vec<DVec3> = pockets.iter().map(|p| p.rest).collect();
+        assert_eq!(got, keep);
+        assert!(got.len() < n);
+    }
 }

@@ -122,7 +122,9 @@ pub struct SphereSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Perturbation {
-    /// Seed of the generator (each piece has its own stream).
+    /// Seed of the generator. The stream depends on the seed alone (not on the piece): two
+    /// pieces with the same seed draw the same numbers, so give pieces different seeds for
+    /// independent perturbations.
     pub seed: u64,
     /// New diameters (default: keep the nominal ones).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -258,3 +258,35 @@ fn a_csv_piece_reads_and_holds_a_grain() {
     let p = bed.placement.unwrap();
     assert!((p.pivot_angle().tan() - 8f64.sqrt()).abs() < 1e-12);
 }
+
+/// Semantic errors point at the line and column of the field they name: the text just before
+/// the reported position is `<field name>:` (a defaulted field points at its parent instead).
+#[test]
+fn semantic_errors_give_the_line_and_column_of_the_field() {
+    for name in [
+        "negative_diameter.ron",
+        "gap_too_large.ron",
+        "zero_nx.ron",
+        "bad_truncation.ron",
+        "bad_grain.ron",
+    ] {
+        let path = common::data(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let err = entrain_bed::load(&path).unwrap_err();
+        let BedError::At { line, column, .. } = &err else {
+            panic!("{name}: expected a located error, got {err:?}");
+        };
+        let field = err.field().unwrap().to_owned();
+        let last = field.rsplit('.').next().unwrap();
+        let row = text.lines().nth(line - 1).unwrap();
+        let before: String = row.chars().take(column - 1).collect();
+        assert!(
+            before.trim_end().ends_with(&format!("{last}:")),
+            "{name}: {line}:{column} in {row:?} for {field}"
+        );
+        assert!(
+            err.to_string().contains(&format!(":{line}:{column}: ")),
+            "{err}"
+        );
+    }
+}
