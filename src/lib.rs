@@ -2,7 +2,7 @@
 //!
 //! This facade re-exports the workspace's crates so that one dependency reaches all of them, and
 //! owns the cross-crate tests, benchmarks and examples. So far it holds the contact laws
-//! ([`contact`]), the analytic rolling model ([`pivot`]), the bed builder ([`bed`]) and the loading of law files written in
+//! ([`contact`]), the analytic rolling model ([`pivot`]), the bed builder ([`bed`]), the first slice of the DEM engine ([`dem`]) and the loading of law files written in
 //! RON ([`load`]).
 //!
 //! ```
@@ -23,6 +23,7 @@
 
 pub use entrain_bed as bed;
 pub use entrain_contact as contact;
+pub use entrain_dem as dem;
 pub use entrain_pivot as pivot;
 
 pub mod load;

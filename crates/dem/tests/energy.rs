@@ -1,0 +1,119 @@
+//! Free fall, and the energy balance (work in = kinetic + potential + stored + dissipated) of a
+//! grain dropped 0.1 mm into the paper's pocket: no drift and an error falling as dt² for an
+//! elastic frictionless law, with a normal dashpot, and with the full Table 1 law.
+
+use entrain_contact::{
+    ContactLaw, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension,
+};
+use entrain_dem::{Engine, FixedSpheres};
+use glam::DVec3;
+
+const G: DVec3 = DVec3::new(0.0, 0.0, -9.81);
+
+/// Three touching 8 mm spheres and a grain 0.1 mm above its resting point over them.
+fn pocket<L: ContactLaw>(law: L, dt: f64) -> Engine<L> {
+    let d: f64 = 0.008;
+    let c = d / 3f64.sqrt();
+    let centres = vec![
+        DVec3::new(-c, 0.0, 0.0),
+        DVec3::new(0.5 * c, 0.5 * d, 0.0),
+        DVec3::new(0.5 * c, -0.5 * d, 0.0),
+    ];
+    let bed = FixedSpheres::new(centres, vec![0.5 * d; 3]);
+    let mut e = Engine::new(law, bed, G, dt);
+    let rest = (d * d - c * c).sqrt();
+    e.add_sphere(DVec3::new(2e-5, -1e-5, rest + 1e-4), 0.5 * d, 7850.0);
+    e
+}
+
+fn slope(dts: &[f64], errs: &[f64]) -> f64 {
+    let n = dts.len() as f64;
+    let (xs, ys): (Vec<f64>, Vec<f64>) =
+        dts.iter().zip(errs).map(|(d, e)| (d.ln(), e.ln())).unzip();
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[test]
+fn free_fall_is_exact() {
+    let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
+    let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), G, 1e-4);
+    let b = e.add_sphere(DVec3::new(0.0, 0.0, 1.0), 0.004, 7850.0);
+    e.run_for(0.3).unwrap();
+    let t = e.time();
+    // Velocity Verlet integrates constant acceleration exactly: rounding only.
+    assert!((e.position(b).z - (1.0 - 0.5 * 9.81 * t * t)).abs() < 1e-12);
+    assert!((e.velocity(b).z + 9.81 * t).abs() < 1e-12);
+}
+
+/// Largest |energy balance residual| over a run, relative to the drop energy m g · 0.1 mm.
+fn worst_residual<L: ContactLaw>(law: L, dt: f64, duration: f64) -> f64 {
+    let mut e = pocket(law, dt);
+    let m = e.mass(0);
+    let e0 = e.mechanical_energy();
+    let mut worst: f64 = 0.0;
+    let steps = (duration / dt) as usize;
+    for _ in 0..steps {
+        e.step().unwrap();
+        worst = worst.max(e.energy_balance(e0).abs());
+    }
+    worst / (m * 9.81 * 1e-4)
+}
+
+#[test]
+fn elastic_frictionless_energy_error_has_no_drift_and_falls_as_dt_squared() {
+    let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
+    // 20 ms of bouncing in the pocket (dozens of impacts), at three steps below the 9 µs limit.
+    let dts = [1e-6, 5e-7, 2.5e-7];
+    let errs: Vec<f64> = dts
+        .iter()
+        .map(|&dt| worst_residual(law, dt, 0.02))
+        .collect();
+    let p = slope(&dts, &errs);
+    // Velocity Verlet is second order; the slope of the worst residual must be close to 2.
+    assert!(p > 1.8, "slope {p}: {errs:?}");
+    // No drift: the worst residual over dozens of impacts stays within the shadow-energy
+    // amplitude of one impact, ~(ω dt)²/8 of the impact energy (ω = √(k/m) = 2.2e5 rad/s).
+    for (dt, e) in dts.iter().zip(&errs) {
+        let w = (1e8f64 / 2.1e-3).sqrt() * dt;
+        assert!(*e < 0.25 * w * w, "dt = {dt}: {e}");
+    }
+}
+
+#[test]
+fn damped_energy_balance_closes_to_second_order() {
+    // Table 1's normal dashpot, no friction: the dashpot's work integrated with velocity
+    // Verlet's own trapezoid rule closes the balance to second order.
+    let law = Law::normal_only(LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap());
+    let dts = [4e-7, 2e-7, 1e-7];
+    let errs: Vec<f64> = dts
+        .iter()
+        .map(|&dt| worst_residual(law, dt, 0.01))
+        .collect();
+    let p = slope(&dts, &errs);
+    assert!(p > 1.6, "slope {p}: {errs:?}");
+    eprintln!("damped balance (worst residual / drop energy) at dt = {dts:?}: {errs:?}");
+}
+
+#[test]
+fn table1_energy_balance_closes_to_second_order() {
+    // The full Table 1 law: normal and shear dashpots (trapezoid work) and Coulomb slip (exact per
+    // step) — the balance closes to second order. Measured 3.3e-3, 6.9e-4, 1.6e-4 of the drop
+    // energy at dt = 0.4, 0.2, 0.1 µs (slope 2.2).
+    let law: LinearCoulomb = Law::new(
+        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
+        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
+        NoRolling,
+    );
+    let dts = [4e-7, 2e-7, 1e-7];
+    let errs: Vec<f64> = dts
+        .iter()
+        .map(|&dt| worst_residual(law, dt, 0.01))
+        .collect();
+    let p = slope(&dts, &errs);
+    assert!(p > 1.8, "slope {p}: {errs:?}");
+    // At dt = 1e-7 s the worst residual over the run is below 5e-4 of the drop energy.
+    assert!(errs[2] < 5e-4, "{errs:?}");
+}
