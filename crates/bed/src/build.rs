@@ -32,11 +32,7 @@ pub const MAX_SPHERES: usize = 200_000_000;
 /// file's directory; semantic errors are prefixed with the file name.
 pub fn load(path: impl AsRef<Path>) -> Result<Bed> {
     let path = path.as_ref();
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| BedError::Io {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
+    let (text, file) = crate::spec::read_text(path)?;
     from_ron(&text, &file, path.parent().unwrap_or(Path::new(".")))
 }
 

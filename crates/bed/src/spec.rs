@@ -405,12 +405,7 @@ impl BedSpec {
 
     /// Reads a bed specification file (see [`BedSpec::from_ron`]).
     pub fn from_file(path: impl AsRef<Path>) -> Result<BedSpec> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| BedError::Io {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
+        let (text, file) = read_text(path.as_ref())?;
         BedSpec::from_ron(&text, &file)
     }
 
@@ -425,4 +420,14 @@ impl BedSpec {
             message: format!("cannot be written as RON: {e}"),
         })
     }
+}
+
+/// The text of a file and its name for messages.
+pub(crate) fn read_text(path: &Path) -> Result<(String, String)> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| BedError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    Ok((text, file))
 }

@@ -62,16 +62,21 @@ fn worst_residual<L: ContactLaw>(law: L, dt: f64, duration: f64) -> f64 {
     worst / (m * 9.81 * 1e-4)
 }
 
+/// Worst residuals at each step and the slope of their log against log dt.
+fn convergence<L: ContactLaw + Copy>(law: L, dts: &[f64], duration: f64) -> (f64, Vec<f64>) {
+    let errs: Vec<f64> = dts
+        .iter()
+        .map(|&dt| worst_residual(law, dt, duration))
+        .collect();
+    (slope(dts, &errs), errs)
+}
+
 #[test]
 fn elastic_frictionless_energy_error_has_no_drift_and_falls_as_dt_squared() {
     let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
     // 20 ms of bouncing in the pocket (dozens of impacts), at three steps below the 9 µs limit.
     let dts = [1e-6, 5e-7, 2.5e-7];
-    let errs: Vec<f64> = dts
-        .iter()
-        .map(|&dt| worst_residual(law, dt, 0.02))
-        .collect();
-    let p = slope(&dts, &errs);
+    let (p, errs) = convergence(law, &dts, 0.02);
     // Velocity Verlet is second order; the slope of the worst residual must be close to 2.
     assert!(p > 1.8, "slope {p}: {errs:?}");
     // No drift: the worst residual over dozens of impacts stays within the shadow-energy
@@ -88,11 +93,7 @@ fn damped_energy_balance_closes_to_second_order() {
     // Verlet's own trapezoid rule closes the balance to second order.
     let law = Law::normal_only(LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap());
     let dts = [4e-7, 2e-7, 1e-7];
-    let errs: Vec<f64> = dts
-        .iter()
-        .map(|&dt| worst_residual(law, dt, 0.01))
-        .collect();
-    let p = slope(&dts, &errs);
+    let (p, errs) = convergence(law, &dts, 0.01);
     assert!(p > 1.6, "slope {p}: {errs:?}");
     eprintln!("damped balance (worst residual / drop energy) at dt = {dts:?}: {errs:?}");
 }
@@ -108,11 +109,7 @@ fn table1_energy_balance_closes_to_second_order() {
         NoRolling,
     );
     let dts = [4e-7, 2e-7, 1e-7];
-    let errs: Vec<f64> = dts
-        .iter()
-        .map(|&dt| worst_residual(law, dt, 0.01))
-        .collect();
-    let p = slope(&dts, &errs);
+    let (p, errs) = convergence(law, &dts, 0.01);
     assert!(p > 1.8, "slope {p}: {errs:?}");
     // At dt = 1e-7 s the worst residual over the run is below 5e-4 of the drop energy.
     assert!(errs[2] < 5e-4, "{errs:?}");
