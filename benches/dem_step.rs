@@ -47,6 +47,11 @@ fn steps(c: &mut Criterion) {
         group.bench_function(format!("{count}_fixed"), |b| {
             b.iter(|| black_box(&mut engine).step().unwrap())
         });
+        let mut quiet = engine.clone();
+        quiet.track_energy(false);
+        group.bench_function(format!("{count}_fixed_no_energy"), |b| {
+            b.iter(|| black_box(&mut quiet).step().unwrap())
+        });
     }
     group.finish();
 }

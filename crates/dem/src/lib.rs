@@ -143,6 +143,7 @@ pub struct Engine<L: ContactLaw> {
     history: Vec<Vec<(u32, L::State)>>,
     forcing: Vec<ExternalForce>,
     energy: EnergyAccount,
+    track_energy: bool,
     steps: u64,
 }
 
@@ -174,6 +175,7 @@ impl<L: ContactLaw> Engine<L> {
             history: vec![],
             forcing: vec![],
             energy: EnergyAccount::default(),
+            track_energy: true,
             steps: 0,
         }
     }
@@ -197,6 +199,11 @@ impl<L: ContactLaw> Engine<L> {
         self.listed_at.push(DVec3::splat(f64::INFINITY));
         self.history.push(vec![]);
         self.position.len() - 1
+    }
+
+    /// Switches the energy account on or off (on by default); off, a step does none of its work.
+    pub fn track_energy(&mut self, on: bool) {
+        self.track_energy = on;
     }
 
     /// Adds an external force.
@@ -390,7 +397,9 @@ impl<L: ContactLaw> Engine<L> {
                 tq += out.torque1;
                 vf += out.viscous_force;
                 vt += out.viscous_torque1;
-                self.energy.slip += out.dissipation.slip();
+                if self.track_energy {
+                    self.energy.slip += out.dissipation.slip();
+                }
             }
             let ext = self.external(i, t);
             self.force[i] = f + ext;
@@ -418,16 +427,17 @@ impl<L: ContactLaw> Engine<L> {
             let q = self.orientation[i];
             self.orientation[i] =
                 (q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * q * (0.5 * dt)).normalize();
-            // The loads of the last evaluation act over half the drift before it and half after.
-            let mean = (
-                0.5 * (self.last_drift[i].0 + drift.0),
-                0.5 * (self.last_drift[i].1 + drift.1),
-            );
-            self.energy.viscous -=
-                self.viscous_force[i].dot(mean.0) + self.viscous_torque[i].dot(mean.1);
-            let external = self.external(i, self.time);
-            self.energy.external_work += external.dot(mean.0);
-            self.last_drift[i] = drift;
+            if self.track_energy {
+                // The loads of the last evaluation act over half the drift before it and half
+                // after.
+                let (last, mean) = (self.last_drift[i], 0.5 * (self.last_drift[i].0 + drift.0));
+                let mean_turn = 0.5 * (last.1 + drift.1);
+                self.energy.viscous -=
+                    self.viscous_force[i].dot(mean) + self.viscous_torque[i].dot(mean_turn);
+                let external = self.external(i, self.time);
+                self.energy.external_work += external.dot(mean);
+                self.last_drift[i] = drift;
+            }
             if !self.position[i].is_finite() || !self.velocity[i].is_finite() {
                 return Err(DemError::Unstable {
                     body: i,
