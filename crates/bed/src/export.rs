@@ -66,16 +66,7 @@ impl Bed {
             points.push((p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
         }
         let n = points.len();
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(
-            w,
-            r#"<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
-        )?;
-        writeln!(w, "  <PolyData>")?;
-        writeln!(
-            w,
-            r#"    <Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="0">"#
-        )?;
+        vtp_open(&mut w, n, n, 0)?;
         writeln!(w, r#"      <PointData Scalars="diameter">"#)?;
         data_array(
             &mut w,
@@ -124,9 +115,7 @@ impl Bed {
             (1..=n).map(|i| i.to_string()),
         )?;
         writeln!(w, "      </Verts>")?;
-        writeln!(w, "    </Piece>")?;
-        writeln!(w, "  </PolyData>")?;
-        writeln!(w, "</VTKFile>")
+        vtp_close(&mut w)
     }
 
     /// Writes the walls as VTK XML PolyData polygons with cell data `wall` (index) and
@@ -197,18 +186,7 @@ impl Bed {
                 cell_material.push(wall.material);
             }
         }
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(
-            w,
-            r#"<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
-        )?;
-        writeln!(w, "  <PolyData>")?;
-        writeln!(
-            w,
-            r#"    <Piece NumberOfPoints="{}" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="{}">"#,
-            pts.len(),
-            polys.len()
-        )?;
+        vtp_open(&mut w, pts.len(), 0, polys.len())?;
         writeln!(w, r#"      <CellData Scalars="wall">"#)?;
         data_array(
             &mut w,
@@ -248,9 +226,7 @@ impl Bed {
         });
         data_array(&mut w, "Int64", "offsets", 1, offsets)?;
         writeln!(w, "      </Polys>")?;
-        writeln!(w, "    </Piece>")?;
-        writeln!(w, "  </PolyData>")?;
-        writeln!(w, "</VTKFile>")
+        vtp_close(&mut w)
     }
 
     /// Writes `<stem>.csv`, `<stem>_spheres.vtp` and (if there are walls) `<stem>_walls.vtp`;
@@ -371,4 +347,25 @@ fn data_array(
         writeln!(w, "{line}")?;
     }
     writeln!(w, "        </DataArray>")
+}
+
+/// The XML head of a VTK PolyData file with one piece of the given counts.
+fn vtp_open(w: &mut impl Write, points: usize, verts: usize, polys: usize) -> std::io::Result<()> {
+    writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    writeln!(
+        w,
+        r#"<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+    )?;
+    writeln!(w, "  <PolyData>")?;
+    writeln!(
+        w,
+        r#"    <Piece NumberOfPoints="{points}" NumberOfVerts="{verts}" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="{polys}">"#
+    )
+}
+
+/// The XML tail matching [`vtp_open`].
+fn vtp_close(w: &mut impl Write) -> std::io::Result<()> {
+    writeln!(w, "    </Piece>")?;
+    writeln!(w, "  </PolyData>")?;
+    writeln!(w, "</VTKFile>")
 }

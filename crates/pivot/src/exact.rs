@@ -232,15 +232,20 @@ fn time_scale(pivot: &Pivot, force: f64) -> f64 {
     (pivot.modified_mass * pivot.path_radius / (force.abs() + pivot.weight)).sqrt()
 }
 
+/// θ at the fraction s of a step of length h, by the cubic Hermite interpolant of (θ, θ') at
+/// its ends.
+#[inline]
+fn hermite(h: f64, y0: (f64, f64), y1: (f64, f64), s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * y0.0
+        + (s3 - 2.0 * s2 + s) * h * y0.1
+        + (-2.0 * s3 + 3.0 * s2) * y1.0
+        + (s3 - s2) * h * y1.1
+}
+
 /// Cubic Hermite interpolation of θ over a step, solved for θ(s) = target by bisection.
 fn hermite_crossing(t0: f64, h: f64, y0: (f64, f64), y1: (f64, f64), target: f64) -> f64 {
-    let at = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * y0.0
-            + (s3 - 2.0 * s2 + s) * h * y0.1
-            + (-2.0 * s3 + 3.0 * s2) * y1.0
-            + (s3 - s2) * h * y1.1
-    };
+    let at = |s: f64| hermite(h, y0, y1, s);
     let (mut lo, mut hi) = (0.0, 1.0);
     let rising = y1.0 >= y0.0;
     for _ in 0..60 {
@@ -256,13 +261,7 @@ fn hermite_crossing(t0: f64, h: f64, y0: (f64, f64), y1: (f64, f64), target: f64
 
 /// Largest θ of a step where θ' changes sign from + to −, by the Hermite cubic's stationary point.
 fn hermite_max(h: f64, y0: (f64, f64), y1: (f64, f64)) -> f64 {
-    let at = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * y0.0
-            + (s3 - 2.0 * s2 + s) * h * y0.1
-            + (-2.0 * s3 + 3.0 * s2) * y1.0
-            + (s3 - s2) * h * y1.1
-    };
+    let at = |s: f64| hermite(h, y0, y1, s);
     // Golden-section search on [0, 1] for the maximum of the cubic.
     let (mut a, mut b) = (0.0_f64, 1.0_f64);
     let g = 0.618_033_988_749_894_9;
