@@ -19,10 +19,12 @@ fn settle(c: &mut Criterion) {
     eprintln!(
         "{n} mobile: {pairs} candidate pairs ({builds} builds); {:.0} heap bytes per mobile body \
          (state, lists, histories, pair list); {} bytes of history per bed/wall contact (Table 1 \
-         law), {} for a frictionless law",
+         law), {} for a frictionless law, in bed-candidate records of {} and {} bytes",
         base.mobile_heap_bytes() as f64 / n as f64,
         Engine::<entrain::contact::LinearCoulomb>::bytes_per_contact_history(),
         Engine::<entrain::contact::LinearFrictionless>::bytes_per_contact_history(),
+        Engine::<entrain::contact::LinearCoulomb>::bytes_per_candidate(),
+        Engine::<entrain::contact::LinearFrictionless>::bytes_per_candidate(),
     );
     let mut group = c.benchmark_group("dem_settle_10k");
     group.sample_size(10);

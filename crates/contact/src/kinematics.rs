@@ -170,6 +170,84 @@ pub struct Kinematics {
     pub inv_mass2: f64,
 }
 
+/// Where two spheres touch: the overlap and the unit normal, the part of a contact that needs a
+/// square root and a division.
+///
+/// It is apart from the rest of [`Kinematics`] so an engine can compute it for all of a body's
+/// candidates in one pass, where those long operations of the candidates overlap in time, and
+/// only then evaluate the laws (see `entrain-dem`'s bed contacts).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Touch {
+    /// Overlap δ > 0 (m).
+    pub overlap: f64,
+    /// Unit normal from sphere 2 towards sphere 1.
+    pub normal: DVec3,
+}
+
+impl Touch {
+    /// The touch of sphere 1 (centre, radius) with sphere 2, or `None` when they do not overlap
+    /// or a centre is not finite. Fails when the centres coincide.
+    #[inline(always)]
+    pub fn spheres(
+        centre1: DVec3,
+        radius1: f64,
+        centre2: DVec3,
+        radius2: f64,
+    ) -> Result<Option<Self>> {
+        let probe = Probe::spheres(centre1, radius1, centre2, radius2);
+        if probe.coincident() {
+            return Err(ContactError::CoincidentCentres);
+        }
+        Ok(probe.touching().then_some(probe.touch))
+    }
+}
+
+/// A [`Touch`] computed without a branch, whatever the distance, with what decides whether it
+/// is one: for a pass over many candidates, where nothing should wait on the geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Probe {
+    /// Squared distance of the centres (m²).
+    pub distance2: f64,
+    /// Sum of the radii (m).
+    pub reach: f64,
+    /// The touch, meaningful only when [`Probe::touching`].
+    pub touch: Touch,
+}
+
+impl Probe {
+    /// Probes sphere 1 (centre, radius) against sphere 2.
+    #[inline(always)]
+    pub fn spheres(centre1: DVec3, radius1: f64, centre2: DVec3, radius2: f64) -> Self {
+        let d = centre1 - centre2;
+        let distance2 = d.length_squared();
+        // √ and 1/x side by side rather than one after the other: the contact's whole chain
+        // of dependent operations starts here, and 1/|d| = |d|/|d|² needs no 1/√.
+        let dist = distance2.sqrt();
+        let reach = radius1 + radius2;
+        Self {
+            distance2,
+            reach,
+            touch: Touch {
+                overlap: reach - dist,
+                normal: d * (dist * (1.0 / distance2)),
+            },
+        }
+    }
+
+    /// Whether the spheres overlap, from squared distances (it does not wait for the root);
+    /// false for a non-finite centre (NaN compares false) and for coincident centres.
+    #[inline(always)]
+    pub fn touching(&self) -> bool {
+        self.distance2 < self.reach * self.reach && self.distance2 > 0.0
+    }
+
+    /// Whether the centres coincide (no normal exists).
+    #[inline(always)]
+    pub fn coincident(&self) -> bool {
+        self.distance2 == 0.0
+    }
+}
+
 impl Kinematics {
     /// The contact of two spheres, or `None` when they do not overlap.
     ///
@@ -179,47 +257,87 @@ impl Kinematics {
         if a.inv_mass == 0.0 && b.inv_mass == 0.0 {
             return Err(ContactError::BothFixed);
         }
-        let d = a.position - b.position;
-        let dist2 = d.length_squared();
-        let reach = a.radius + b.radius;
-        // The NaN test rejects broken positions instead of producing a NaN contact.
-        if dist2.is_nan() || dist2 >= reach * reach {
-            return Ok(None);
-        }
-        if dist2 == 0.0 {
-            return Err(ContactError::CoincidentCentres);
-        }
-        let dist = dist2.sqrt();
-        // One reciprocal instead of three divisions: the divider is the bottleneck here.
-        let normal = d * (1.0 / dist);
-        let overlap = reach - dist;
+        Ok(Touch::spheres(a.position, a.radius, b.position, b.radius)?
+            .map(|t| Self::sphere_sphere_at(a, b, &t)))
+    }
+
+    /// The contact of two spheres from their [`Touch`] (which must be theirs).
+    #[inline(always)]
+    pub fn sphere_sphere_at(a: &Body, b: &Body, touch: &Touch) -> Self {
+        let Touch { overlap, normal } = *touch;
         let branch1 = -(a.radius - 0.5 * overlap) * normal;
         let branch2 = (b.radius - 0.5 * overlap) * normal;
         let v1 = a.velocity + a.angular_velocity.cross(branch1);
         let v2 = b.velocity + b.angular_velocity.cross(branch2);
         let relative_velocity = v1 - v2;
-        let vn = relative_velocity.dot(normal);
-        Ok(Some(Self {
+        // Spin adds nothing along n (the branches are parallel to it), so the overlap rate comes
+        // from the centres alone: exact, a frictionless law never computes the spin terms (they
+        // are dead code once inlined), and the tangential part needs no second dot product.
+        let overlap_rate = -(a.velocity - b.velocity).dot(normal);
+        Self {
             overlap,
-            // Spin adds nothing along n (the branches are parallel to it), so the overlap rate
-            // comes from the centres alone: exact, and a frictionless law never computes the spin
-            // terms (they are dead code once inlined).
-            overlap_rate: -(a.velocity - b.velocity).dot(normal),
+            overlap_rate,
             normal,
             point: a.position + branch1,
             branch1,
             branch2,
             relative_velocity,
-            tangential_velocity: relative_velocity - vn * normal,
+            tangential_velocity: relative_velocity + overlap_rate * normal,
             relative_angular_velocity: a.angular_velocity - b.angular_velocity,
-            mean_spin_normal: 0.5 * (a.angular_velocity + b.angular_velocity).dot(normal),
-            effective_radius: a.radius * b.radius / reach,
+            mean_spin_normal: (0.5 * (a.angular_velocity + b.angular_velocity)).dot(normal),
+            effective_radius: a.radius * b.radius / (a.radius + b.radius),
             effective_mass: 1.0 / (a.inv_mass + b.inv_mass),
             radius1: a.radius,
             radius2: b.radius,
             inv_mass1: a.inv_mass,
             inv_mass2: b.inv_mass,
-        }))
+        }
+    }
+
+    /// The contact of a mobile sphere (body 1) with a fixed sphere at rest (body 2: `centre`,
+    /// `radius`), or `None` when they do not overlap: the same numbers as [`Self::sphere_sphere`]
+    /// with a fixed body, in about half the instructions (IEEE arithmetic cannot drop `x + 0·y`
+    /// terms by itself, so the resting partner gets its own path).
+    ///
+    /// Fails when the sphere is fixed or when the centres coincide.
+    #[inline(always)]
+    pub fn sphere_fixed(a: &Body, centre: DVec3, radius: f64) -> Result<Option<Self>> {
+        if a.inv_mass == 0.0 {
+            return Err(ContactError::BothFixed);
+        }
+        Ok(Touch::spheres(a.position, a.radius, centre, radius)?
+            .map(|t| Self::sphere_fixed_at(a, radius, &t)))
+    }
+
+    /// The contact of a mobile sphere with a fixed sphere at rest of `radius`, from their
+    /// [`Touch`] (which must be theirs; `a` must be mobile).
+    #[inline(always)]
+    pub fn sphere_fixed_at(a: &Body, radius: f64, touch: &Touch) -> Self {
+        let Touch { overlap, normal } = *touch;
+        let branch1 = -(a.radius - 0.5 * overlap) * normal;
+        let branch2 = (radius - 0.5 * overlap) * normal;
+        let relative_velocity = a.velocity + a.angular_velocity.cross(branch1);
+        // As in `sphere_sphere_at`: the spin adds nothing along n.
+        let overlap_rate = -a.velocity.dot(normal);
+        Self {
+            overlap,
+            overlap_rate,
+            normal,
+            point: a.position + branch1,
+            branch1,
+            branch2,
+            relative_velocity,
+            tangential_velocity: relative_velocity + overlap_rate * normal,
+            relative_angular_velocity: a.angular_velocity,
+            // Halving ω first is exact and takes a multiplication off the contact's chain.
+            mean_spin_normal: (0.5 * a.angular_velocity).dot(normal),
+            effective_radius: a.radius * radius / (a.radius + radius),
+            effective_mass: 1.0 / a.inv_mass,
+            radius1: a.radius,
+            radius2: radius,
+            inv_mass1: a.inv_mass,
+            inv_mass2: 0.0,
+        }
     }
 
     /// The contact of a sphere (body 1) with a plane (body 2), or `None` when they do not overlap.
@@ -239,18 +357,19 @@ impl Kinematics {
         let branch1 = -(sphere.radius - 0.5 * overlap) * normal;
         let v1 = sphere.velocity + sphere.angular_velocity.cross(branch1);
         let relative_velocity = v1 - plane.velocity;
-        let vn = relative_velocity.dot(normal);
+        // As in `sphere_sphere_at`: the spin adds nothing along n.
+        let overlap_rate = -(sphere.velocity - plane.velocity).dot(normal);
         Ok(Some(Self {
             overlap,
-            overlap_rate: -(sphere.velocity - plane.velocity).dot(normal),
+            overlap_rate,
             normal,
             point: sphere.position + branch1,
             branch1,
             branch2: DVec3::ZERO,
             relative_velocity,
-            tangential_velocity: relative_velocity - vn * normal,
+            tangential_velocity: relative_velocity + overlap_rate * normal,
             relative_angular_velocity: sphere.angular_velocity,
-            mean_spin_normal: 0.5 * sphere.angular_velocity.dot(normal),
+            mean_spin_normal: (0.5 * sphere.angular_velocity).dot(normal),
             effective_radius: sphere.radius,
             effective_mass: 1.0 / sphere.inv_mass,
             radius1: sphere.radius,

@@ -43,7 +43,7 @@ pub mod spec;
 pub mod tangential;
 
 pub use error::{ContactError, Result};
-pub use kinematics::{Body, Kinematics, Plane};
+pub use kinematics::{Body, Kinematics, Plane, Probe, Touch};
 pub use law::{
     ContactLaw, ContactOutput, Dissipation, HertzFrictionless, HertzMindlin, HertzMindlinEpsd, Law,
     LinearCoulomb, LinearCoulombEpsd, LinearFrictionless, StepModes,

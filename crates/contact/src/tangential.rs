@@ -72,18 +72,41 @@ impl TangentialModel for NoFriction {
 /// length (Cundall–Strack; PFC3D rotates the shear force the same way each step).
 #[inline(always)]
 pub fn rotate_history(history: DVec3, normal: DVec3, twist: f64) -> DVec3 {
+    rotate_history_at(history, normal, twist, 1.0)
+}
+
+/// [`rotate_history`] by `twist = spin · dt`, the product left to the end: the spin about the
+/// normal is the last input a contact knows, so its multiplication is the only one it waits on.
+#[inline(always)]
+pub(crate) fn rotate_history_at(history: DVec3, normal: DVec3, spin: f64, dt: f64) -> DVec3 {
     let length2 = history.length_squared();
     if length2 == 0.0 {
         return history;
     }
-    let projected = history - history.dot(normal) * normal;
-    // First-order turn about n; the rescale below keeps the length exactly.
-    let turned = projected + twist * normal.cross(projected);
-    let turned2 = turned.length_squared();
-    if turned2 == 0.0 {
-        DVec3::ZERO
+    // The history is known before the contact's geometry, so this division runs beside the
+    // normal's square root instead of after it.
+    let inv_length2 = 1.0 / length2;
+    let along = history.dot(normal);
+    // First-order turn about n of the projection h − (h·n) n; n × (h − (h·n) n) = n × h.
+    let turned = (history - along * normal) + (dt * normal.cross(history)) * spin;
+    // |turned|² = (|h|² − (h·n)²)(1 + τ²) exactly, so the rescale back to |h| is (1 − u)^(−½)
+    // with u = s − τ² + s τ², s = (h·n)²/|h|². A step turns the tangent plane by far less than
+    // 10⁻⁴ rad, so u is tiny and (1 − u)^(−½) = 1 + u/2 to rounding (the next term, 3u²/8, is
+    // below 4·10⁻¹⁷ for |u| < 10⁻⁸, under half the spacing of doubles at 1); a larger turn takes
+    // the square root. Added as a correction, the rescale is the last thing the result waits on.
+    let s = along * along * inv_length2;
+    let twist = spin * dt;
+    let t2 = twist * twist;
+    let u = s * (1.0 + t2) - t2;
+    if u.abs() < 1e-8 {
+        turned + turned * (0.5 * u)
     } else {
-        turned * (length2 / turned2).sqrt()
+        let turned2 = turned.length_squared();
+        if turned2 == 0.0 {
+            DVec3::ZERO
+        } else {
+            turned * (length2 / turned2).sqrt()
+        }
     }
 }
 
@@ -121,7 +144,7 @@ impl SpringSlider {
     /// contact's current tangent plane.
     #[inline(always)]
     pub fn step(&self, history: &mut DVec3, kin: &Kinematics, rate: DVec3, dt: f64) -> SliderStep {
-        let trial = rotate_history(*history, kin.normal, kin.mean_spin_normal * dt) + rate * dt;
+        let trial = rotate_history_at(*history, kin.normal, kin.mean_spin_normal, dt) + rate * dt;
         let k = self.stiffness;
         let sliding = k * k * trial.length_squared() > self.limit * self.limit;
         let mut slip_dissipated = 0.0;

@@ -1,7 +1,7 @@
 //! The engine: state, neighbour search, forces, integration, the energy account, the stability
 //! limit, runs with stop conditions and recorders.
 
-use entrain_contact::{Body, ContactLaw, ContactOutput, Kinematics, StepModes};
+use entrain_contact::{Body, ContactLaw, ContactOutput, Kinematics, Probe, StepModes, Touch};
 use entrain_pivot::Forcing;
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
@@ -18,6 +18,8 @@ const WALL_TAG: u32 = 1 << 31;
 /// Below this many mobile bodies (or pairs) a step runs on the calling thread: the per-body
 /// arithmetic is the same either way, so results do not depend on it.
 const PARALLEL_MIN: usize = 512;
+/// Fixed-sphere candidates whose touches are found in one pass before their laws run.
+const CHUNK: usize = 4;
 /// Steps between two checks of the energy balance for growth.
 const ENERGY_CHECK_EVERY: u64 = 128;
 
@@ -63,12 +65,17 @@ struct Load {
 }
 
 impl Load {
-    #[inline]
-    fn add(&mut self, out: &ContactOutput) {
+    /// Adds one contact's loads; the energy account's parts only when `TRACK`, so without it the
+    /// law's dashpot and slip bookkeeping is dead code and compiles away.
+    #[inline(always)]
+    fn add<const TRACK: bool>(&mut self, out: &ContactOutput) {
         self.force += out.force;
         self.torque += out.torque1;
-        self.viscous_force += out.viscous_force;
-        self.viscous_torque += out.viscous_torque1;
+        if TRACK {
+            self.viscous_force += out.viscous_force;
+            self.viscous_torque += out.viscous_torque1;
+            self.slip += out.dissipation.slip();
+        }
     }
 }
 
@@ -94,21 +101,54 @@ struct PairOut {
     touching: bool,
 }
 
+/// A fixed sphere within reach + skin of a body, copied next to the history of their contact so
+/// the step reads one contiguous record per candidate (no index into the bed, no history search).
+#[derive(Debug, Clone, Copy)]
+struct Near<S> {
+    centre: DVec3,
+    radius: f64,
+    /// Index in the bed.
+    index: u32,
+    /// Whether the pair touched at the last evaluation, i.e. `state` is a live history.
+    open: bool,
+    state: S,
+}
+
 /// One body's contacts with the fixed bed and the walls.
 #[derive(Debug, Clone, Default)]
 struct BodyContacts<S> {
-    /// Fixed spheres within reach + skin.
-    candidates: Vec<u32>,
+    /// Fixed spheres within reach + skin, with their contact histories.
+    near: Vec<Near<S>>,
     /// Where the list was made.
     listed_at: DVec3,
-    /// History of open contacts (key: fixed index, or WALL_TAG | wall).
-    history: Vec<(u32, S)>,
+    /// History of open wall contacts (key: WALL_TAG | wall).
+    walls: Vec<(u32, S)>,
     /// Keys touching at the last evaluation (kept only while contact events are recorded).
     touching: Vec<u32>,
     /// Scratch for the keys touching now.
     now: Vec<u32>,
     /// Events of the last evaluation, drained in body order.
     events: Vec<(u32, bool)>,
+}
+
+impl<S: Copy + Default> BodyContacts<S> {
+    /// The history of the contact with a key (a fixed index, or WALL_TAG | wall), if open.
+    fn state_of(&self, key: u32) -> S {
+        if key >= WALL_TAG {
+            self.walls.iter().find(|(k, _)| *k == key).map(|(_, s)| *s)
+        } else {
+            self.near
+                .iter()
+                .find(|n| n.open && n.index == key)
+                .map(|n| n.state)
+        }
+        .unwrap_or_default()
+    }
+
+    /// Open contacts that carry history.
+    fn open_with_history(&self) -> usize {
+        self.near.iter().filter(|n| n.open).count() + self.walls.len()
+    }
 }
 
 /// What one evaluation needs to read.
@@ -153,6 +193,7 @@ pub struct Engine<L: ContactLaw> {
     forcing: Vec<ExternalForce>,
     energy: EnergyAccount,
     track_energy: bool,
+    track_orientation: bool,
     record_contacts: bool,
     events: Vec<ContactEvent>,
     evaluated: bool,
@@ -197,6 +238,7 @@ impl<L: ContactLaw> Engine<L> {
             forcing: vec![],
             energy: EnergyAccount::default(),
             track_energy: true,
+            track_orientation: false,
             record_contacts: false,
             events: vec![],
             evaluated: false,
@@ -261,6 +303,32 @@ impl<L: ContactLaw> Engine<L> {
         self.energy_origin = None;
     }
 
+    /// Sets the Verlet skin (m, finite and > 0; 0.1 of the largest radius by default): how far
+    /// beyond touching a pair is listed, so lists are rebuilt only after a body has moved half
+    /// of it. It trades list rebuilds against candidates checked per step and never changes a
+    /// result: open contacts keep their histories through a rebuild.
+    pub fn set_skin(&mut self, skin: f64) -> Result<(), DemError> {
+        if !(skin.is_finite() && skin > 0.0) {
+            return Err(DemError::BadInput {
+                field: "skin",
+                value: skin,
+                valid: "finite and > 0 m",
+            });
+        }
+        self.skin = skin;
+        // Every list is redone at the next evaluation, with the new reach.
+        for c in &mut self.contacts {
+            c.listed_at = DVec3::splat(f64::INFINITY);
+        }
+        self.pairs.invalidate();
+        Ok(())
+    }
+
+    /// The Verlet skin (m).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
     /// Chooses the integration scheme.
     pub fn set_scheme(&mut self, scheme: Scheme) {
         self.scheme = scheme;
@@ -274,7 +342,13 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// Switches the energy account on or off (on by default); off, a step does none of its work.
+    ///
+    /// The growth check restarts from the state at the next check: work done while the account
+    /// was off is in no balance, and must not read as energy created.
     pub fn track_energy(&mut self, on: bool) {
+        if on != self.track_energy {
+            self.energy_origin = None;
+        }
         self.track_energy = on;
     }
 
@@ -346,9 +420,17 @@ impl<L: ContactLaw> Engine<L> {
         self.angular_velocity[i]
     }
 
-    /// Orientation of body i.
-    pub fn orientation(&self, i: usize) -> DQuat {
-        self.orientation[i]
+    /// Orientation of body i, while orientations are integrated ([`Engine::track_orientation`]):
+    /// the turn since they were switched on (identity at the start).
+    pub fn orientation(&self, i: usize) -> Option<DQuat> {
+        self.track_orientation.then(|| self.orientation[i])
+    }
+
+    /// Switches the integration of orientations on or off (off by default): no force on a
+    /// sphere depends on its orientation, so a scene that does not record it skips the
+    /// quaternion update and its normalisation in every step.
+    pub fn track_orientation(&mut self, on: bool) {
+        self.track_orientation = on;
     }
 
     /// Radius of body i (m).
@@ -368,12 +450,16 @@ impl<L: ContactLaw> Engine<L> {
 
     /// Open contacts of body i with fixed spheres and walls that carry history.
     pub fn contacts_with_history(&self, i: usize) -> usize {
-        self.contacts[i].history.len()
+        if L::HAS_HISTORY {
+            self.contacts[i].open_with_history()
+        } else {
+            0
+        }
     }
 
     /// Length of body i's candidate list.
     pub fn candidates(&self, i: usize) -> usize {
-        self.contacts[i].candidates.len()
+        self.contacts[i].near.len()
     }
 
     /// Mobile–mobile candidate pairs, and how many times the pair list was built.
@@ -396,8 +482,8 @@ impl<L: ContactLaw> Engine<L> {
         let lists: usize = self.contacts[..n]
             .iter()
             .map(|c| {
-                c.candidates.capacity() * 4
-                    + c.history.capacity() * std::mem::size_of::<(u32, L::State)>()
+                c.near.capacity() * std::mem::size_of::<Near<L::State>>()
+                    + c.walls.capacity() * std::mem::size_of::<(u32, L::State)>()
                     + 4 * (c.touching.capacity() + c.now.capacity())
                     + c.events.capacity() * 8
             })
@@ -407,13 +493,16 @@ impl<L: ContactLaw> Engine<L> {
             + self.pair_out.capacity() * std::mem::size_of::<PairOut>()
     }
 
-    /// Bytes of history kept per open contact with a fixed sphere or wall (0 for memoryless laws).
+    /// Bytes of history kept per contact with a fixed sphere (0 for memoryless laws); it sits in
+    /// the candidate's record, whose whole size is [`Engine::bytes_per_candidate`].
     pub fn bytes_per_contact_history() -> usize {
-        if L::HAS_HISTORY {
-            std::mem::size_of::<(u32, L::State)>()
-        } else {
-            0
-        }
+        std::mem::size_of::<L::State>()
+    }
+
+    /// Bytes of one fixed-sphere candidate record of a mobile body: the sphere's centre, radius
+    /// and index, and the history of their contact.
+    pub fn bytes_per_candidate() -> usize {
+        std::mem::size_of::<Near<L::State>>()
     }
 
     /// The cumulative energy account.
@@ -441,21 +530,15 @@ impl<L: ContactLaw> Engine<L> {
         for i in 0..self.position.len() {
             let a = self.body(i);
             let c = &self.contacts[i];
-            let state_of = |key: u32| {
-                c.history
-                    .iter()
-                    .find(|(k, _)| *k == key)
-                    .map(|(_, s)| *s)
-                    .unwrap_or_default()
-            };
-            for &j in &c.candidates {
-                if let Ok(Some(kin)) = Kinematics::sphere_sphere(&a, &self.bed.body(j)) {
-                    visit(i, None, &kin, &state_of(j));
+            for n in &c.near {
+                if let Ok(Some(kin)) = Kinematics::sphere_fixed(&a, n.centre, n.radius) {
+                    let s = if n.open { n.state } else { L::State::default() };
+                    visit(i, None, &kin, &s);
                 }
             }
             for (w, wall) in self.walls.iter().enumerate() {
                 if let Ok(Some(kin)) = wall.contact(&a) {
-                    visit(i, None, &kin, &state_of(WALL_TAG | w as u32));
+                    visit(i, None, &kin, &c.state_of(WALL_TAG | w as u32));
                 }
             }
         }
@@ -474,17 +557,17 @@ impl<L: ContactLaw> Engine<L> {
         let mut stored = 0.0;
         let a = self.body(i);
         let c = &self.contacts[i];
-        for &j in &c.candidates {
-            if let Ok(Some(kin)) = Kinematics::sphere_sphere(&a, &self.bed.body(j)) {
-                let s = c.history.iter().find(|(k, _)| *k == j).map(|(_, s)| *s);
-                stored += self.law.stored_energy(&kin, &s.unwrap_or_default());
+        for n in &c.near {
+            if let Ok(Some(kin)) = Kinematics::sphere_fixed(&a, n.centre, n.radius) {
+                let s = if n.open { n.state } else { L::State::default() };
+                stored += self.law.stored_energy(&kin, &s);
             }
         }
         for (w, wall) in self.walls.iter().enumerate() {
             if let Ok(Some(kin)) = wall.contact(&a) {
-                let key = WALL_TAG | w as u32;
-                let s = c.history.iter().find(|(k, _)| *k == key).map(|(_, s)| *s);
-                stored += self.law.stored_energy(&kin, &s.unwrap_or_default());
+                stored += self
+                    .law
+                    .stored_energy(&kin, &c.state_of(WALL_TAG | w as u32));
             }
         }
         for (p, s) in self.pairs.pairs.iter().zip(&self.pairs.state) {
@@ -704,8 +787,15 @@ impl<L: ContactLaw> Engine<L> {
             &self.radius,
             &self.inv_mass,
         );
+        let track = self.track_energy;
         let kernel = |i: usize, c: &mut BodyContacts<L::State>, l: &mut Load| {
-            bed_contacts(&scene, i, &body_of(pos, vel, omega, rad, inv_m, i), c, l)
+            let a = body_of(pos, vel, omega, rad, inv_m, i);
+            // Chosen here, outside the contact loops: two copies of the kernel, each lean.
+            if track {
+                bed_contacts::<L, true>(&scene, i, &a, c, l)
+            } else {
+                bed_contacts::<L, false>(&scene, i, &a, c, l)
+            }
         };
         if n >= PARALLEL_MIN && rayon::current_num_threads() > 1 {
             let failed = self
@@ -921,7 +1011,7 @@ impl<L: ContactLaw> Engine<L> {
         // Velocity Verlet kicks half a step here and half after the evaluation; symplectic Euler
         // kicks a whole step here with the loads at the current state.
         let kick = if verlet { 0.5 * dt } else { dt };
-        let (gravity, track) = (self.gravity, self.track_energy);
+        let (gravity, track, orient) = (self.gravity, self.track_energy, self.track_orientation);
         let (load, external, inv_m, inv_i) = (
             &self.load,
             &self.external,
@@ -943,7 +1033,9 @@ impl<L: ContactLaw> Engine<L> {
             *w += kick * l.torque * inv_i[i];
             let drift = (dt * *v, dt * *w);
             *p += drift.0;
-            *q = (*q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * *q * (0.5 * dt)).normalize();
+            if orient {
+                *q = (*q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * *q * (0.5 * dt)).normalize();
+            }
             if track {
                 let (mean, turn) = if verlet {
                     // The loads of the last evaluation act over half the drift before it and
@@ -956,7 +1048,9 @@ impl<L: ContactLaw> Engine<L> {
                 work.external = external[i].dot(mean);
                 *last = drift;
             }
-            work.finite = p.is_finite() && v.is_finite() && w.is_finite();
+            // One test for nine numbers: a NaN or an infinity anywhere makes the sum non-finite
+            // (∞ − ∞ is NaN); only a state beyond 10³⁰⁷ in a finite sum would read as broken.
+            work.finite = (p.element_sum() + v.element_sum() + w.element_sum()).is_finite();
         };
         let state = self
             .position
@@ -1357,10 +1451,36 @@ fn body_of(
     }
 }
 
+/// Makes a body's candidate list afresh from the static grid, carrying the histories of the
+/// contacts that are open (their partners are within reach, so they are listed again).
+#[cold]
+#[inline(never)]
+fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L::State>) {
+    let reach = a.radius + scene.bed.max_radius + scene.skin;
+    let (centres, radii) = (&scene.bed.centres, &scene.bed.radii);
+    let old = std::mem::take(&mut c.near);
+    let list = &mut c.near;
+    scene.bed.grid.for_each_near(a.position, reach, |j| {
+        let (centre, radius) = (centres[j as usize], radii[j as usize]);
+        let r = a.radius + radius + scene.skin;
+        if (centre - a.position).length_squared() < r * r {
+            let kept = old.iter().find(|n| n.open && n.index == j);
+            list.push(Near {
+                centre,
+                radius,
+                index: j,
+                open: kept.is_some(),
+                state: kept.map(|n| n.state).unwrap_or_default(),
+            });
+        }
+    });
+    c.listed_at = a.position;
+}
+
 /// One body against the fixed bed and the walls: refresh the candidates if it has drifted half
 /// the skin, evaluate every touching pair with its history, note events when asked.
 #[inline(always)]
-fn bed_contacts<L: ContactLaw>(
+fn bed_contacts<L: ContactLaw, const TRACK: bool>(
     scene: &Scene<'_, L>,
     i: usize,
     a: &Body,
@@ -1369,78 +1489,89 @@ fn bed_contacts<L: ContactLaw>(
 ) -> Result<(), DemError> {
     let half = 0.5 * scene.skin;
     if (a.position - c.listed_at).length_squared() > half * half {
-        let reach = a.radius + scene.bed.max_radius + scene.skin;
-        c.candidates.clear();
-        let (centres, radii) = (&scene.bed.centres, &scene.bed.radii);
-        let list = &mut c.candidates;
-        scene.bed.grid.for_each_near(a.position, reach, |j| {
-            let r = a.radius + radii[j as usize] + scene.skin;
-            if (centres[j as usize] - a.position).length_squared() < r * r {
-                list.push(j);
+        relist(scene, a, c);
+    }
+    // Summed in locals and stored once: through `load` every term would be a load and a store.
+    let mut acc = Load::default();
+    let overlap_limit = |kin: &Kinematics| kin.overlap > 0.1 * kin.radius1.min(kin.radius2);
+    let unstable = || DemError::Unstable {
+        body: i,
+        time: scene.time,
+        what: "overlap beyond 10 % of a radius",
+        dt: scene.dt,
+    };
+    // Two passes per chunk of candidates: first every touch (a square root and a division
+    // each, whose latencies then overlap), then the laws. In one pass each contact waits on its
+    // own square root before the next can start: 8 % slower (`examples/pocket_steps.rs`).
+    for chunk in c.near.chunks_mut(CHUNK) {
+        let mut touch = [Touch::default(); CHUNK];
+        let mut touching = [false; CHUNK];
+        let (mut coincident, mut deep) = (false, false);
+        for (k, n) in chunk.iter().enumerate() {
+            let probe = Probe::spheres(a.position, a.radius, n.centre, n.radius);
+            touch[k] = probe.touch;
+            touching[k] = probe.touching();
+            coincident |= probe.coincident();
+            deep |= touching[k] && probe.touch.overlap > 0.1 * a.radius.min(n.radius);
+        }
+        if coincident {
+            return Err(entrain_contact::ContactError::CoincidentCentres.into());
+        }
+        if deep {
+            return Err(unstable());
+        }
+        for (k, n) in chunk.iter_mut().enumerate() {
+            if !touching[k] {
+                // Closed (or never open): the history is dropped, so a new contact starts afresh.
+                n.open = false;
+                continue;
             }
-        });
-        c.listed_at = a.position;
+            let kin = Kinematics::sphere_fixed_at(a, n.radius, &touch[k]);
+            if !n.open {
+                n.state = L::State::default();
+                n.open = true;
+            }
+            let out = scene.law.evaluate(&kin, &mut n.state, scene.advance);
+            acc.add::<TRACK>(&out);
+            if scene.events {
+                c.now.push(n.index);
+            }
+        }
     }
-    *load = Load::default();
-    if scene.events {
-        c.now.clear();
-    }
-    #[inline(always)]
-    fn touch<L: ContactLaw>(
-        scene: &Scene<'_, L>,
-        i: usize,
-        key: u32,
-        kin: Option<&Kinematics>,
-        c: &mut BodyContacts<L::State>,
-        load: &mut Load,
-    ) -> Result<(), DemError> {
-        let Some(kin) = kin else {
+    for (w, wall) in scene.walls.iter().enumerate() {
+        let key = WALL_TAG | w as u32;
+        let Some(kin) = wall.contact(a)? else {
             if L::HAS_HISTORY
-                && let Some(slot) = c.history.iter().position(|(k, _)| *k == key)
+                && let Some(slot) = c.walls.iter().position(|(k, _)| *k == key)
             {
-                c.history.swap_remove(slot);
+                c.walls.swap_remove(slot);
             }
-            return Ok(());
+            continue;
         };
-        if kin.overlap > 0.1 * kin.radius1.min(kin.radius2) {
-            return Err(DemError::Unstable {
-                body: i,
-                time: scene.time,
-                what: "overlap beyond 10 % of a radius",
-                dt: scene.dt,
-            });
+        if overlap_limit(&kin) {
+            return Err(unstable());
         }
         let out = if L::HAS_HISTORY {
-            let slot = match c.history.iter().position(|(k, _)| *k == key) {
+            let slot = match c.walls.iter().position(|(k, _)| *k == key) {
                 Some(s) => s,
                 None => {
-                    c.history.push((key, L::State::default()));
-                    c.history.len() - 1
+                    c.walls.push((key, L::State::default()));
+                    c.walls.len() - 1
                 }
             };
             scene
                 .law
-                .evaluate(kin, &mut c.history[slot].1, scene.advance)
+                .evaluate(&kin, &mut c.walls[slot].1, scene.advance)
         } else {
             let mut s = L::State::default();
-            scene.law.evaluate(kin, &mut s, scene.advance)
+            scene.law.evaluate(&kin, &mut s, scene.advance)
         };
-        load.add(&out);
-        load.slip += out.dissipation.slip();
+        acc.add::<TRACK>(&out);
         if scene.events {
             c.now.push(key);
         }
-        Ok(())
     }
-    for k in 0..c.candidates.len() {
-        let j = c.candidates[k];
-        let kin = Kinematics::sphere_sphere(a, &scene.bed.body(j))?;
-        touch(scene, i, j, kin.as_ref(), c, load)?;
-    }
-    for (w, wall) in scene.walls.iter().enumerate() {
-        let kin = wall.contact(a)?;
-        touch(scene, i, WALL_TAG | w as u32, kin.as_ref(), c, load)?;
-    }
+    *load = acc;
     if scene.events {
         c.now.sort_unstable();
         let (mut x, mut y) = (0, 0);

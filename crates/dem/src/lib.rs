@@ -36,7 +36,6 @@ pub mod record;
 pub mod scenes;
 mod walls;
 
-use entrain_contact::Body;
 use glam::DVec3;
 
 pub use control::{
@@ -138,16 +137,5 @@ impl FixedSpheres {
     pub fn bytes_per_sphere(&self) -> f64 {
         let data = 8 * (3 * self.centres.capacity() + self.radii.capacity());
         (data + self.grid.heap_bytes()) as f64 / self.centres.len().max(1) as f64
-    }
-
-    #[inline]
-    fn body(&self, j: u32) -> Body {
-        Body {
-            position: self.centres[j as usize],
-            velocity: DVec3::ZERO,
-            angular_velocity: DVec3::ZERO,
-            radius: self.radii[j as usize],
-            inv_mass: 0.0,
-        }
     }
 }

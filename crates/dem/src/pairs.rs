@@ -43,6 +43,11 @@ impl<S: Copy> Default for PairList<S> {
 }
 
 impl<S: Copy> PairList<S> {
+    /// Marks the list for a rebuild at the next check (its reach has changed).
+    pub fn invalidate(&mut self) {
+        self.listed_at.clear();
+    }
+
     /// Whether any body has moved more than `half_skin` since the list was built (or bodies
     /// were added).
     pub fn stale(&self, position: &[DVec3], half_skin: f64) -> bool {

@@ -1,0 +1,117 @@
+//! Neighbour lists and optional state: the Verlet skin changes how often lists are rebuilt and
+//! how many candidates a step checks, never a result (open contacts carry their histories
+//! through a rebuild); orientations, when integrated, follow the spin.
+
+mod common;
+
+use common::{pushed, scene};
+use entrain_contact::glam::{DQuat, DVec3};
+use entrain_contact::{Law, LinearNormal, Tension};
+use entrain_dem::scenes::settling_box;
+use entrain_dem::{DemError, Engine, FixedSpheres, TimeStep};
+
+/// The grain of the paper's scene pushed out of its pocket (F/W = 5 for one free-fall time, far
+/// above the threshold) and followed for `steps` steps: positions and spins, bit for bit.
+fn rolled_out(skin: Option<f64>, steps: usize) -> (Vec<[u64; 6]>, f64) {
+    let s = scene(1e8, 0.5, TimeStep::default());
+    let weight = s.engine.mass(0) * s.engine.gravity().length();
+    let mut e = pushed(&s, 5.0 * weight, s.pivot.free_fall_time());
+    if let Some(skin) = skin {
+        e.set_skin(skin).unwrap();
+    }
+    let start = e.position(0);
+    let mut bits = vec![];
+    for k in 0..steps {
+        e.step().unwrap();
+        if k % 50 == 0 {
+            let (p, w) = (e.position(0), e.angular_velocity(0));
+            bits.push([p.x, p.y, p.z, w.x, w.y, w.z].map(f64::to_bits));
+        }
+    }
+    (bits, (e.position(0) - start).length())
+}
+
+#[test]
+fn the_skin_never_changes_a_result() {
+    let s = scene(1e8, 0.5, TimeStep::default());
+    let r = 0.5 * 0.008;
+    assert_eq!(s.engine.skin(), 0.1 * r, "the default skin");
+    let steps = 40_000;
+    let (default, travelled) = rolled_out(None, steps);
+    // Rolled through several lists: a rebuild every half skin (0.2 mm by default, 0.02 mm for
+    // the thin skin below) travelled.
+    assert!(travelled > 3e-3, "the grain moved only {travelled:e} m");
+    for skin in [0.01 * r, 0.5 * r, 2.0 * r] {
+        let (other, _) = rolled_out(Some(skin), steps);
+        assert_eq!(other, default, "skin {skin:e} m changed the trajectory");
+    }
+}
+
+#[test]
+fn the_skin_of_mobile_pairs_never_changes_a_result_either() {
+    // Many grains, walls and mobile–mobile pairs: the pair list is rebuilt with the new reach.
+    let run = |skin: Option<f64>| {
+        let mut e = settling_box(300);
+        if let Some(skin) = skin {
+            e.set_skin(skin).unwrap();
+        }
+        for _ in 0..1500 {
+            e.step().unwrap();
+        }
+        let bits: Vec<_> = (0..e.len())
+            .map(|i| e.position(i).to_array().map(f64::to_bits))
+            .collect();
+        (bits, e.energy().slip.to_bits(), e.pair_stats().0)
+    };
+    let (default, slip, pairs) = run(None);
+    assert!(
+        pairs > 100,
+        "the grains should be crowding by now ({pairs} pairs)"
+    );
+    assert!(f64::from_bits(slip) > 0.0, "friction should have acted");
+    for skin in [1e-4, 3e-3] {
+        let (other, other_slip, other_pairs) = run(Some(skin));
+        eprintln!("skin {skin:e} m: {other_pairs} candidate pairs (default {pairs})");
+        assert_eq!(other, default, "skin {skin:e} m changed the positions");
+        assert_eq!(other_slip, slip, "skin {skin:e} m changed the slip energy");
+    }
+}
+
+#[test]
+fn a_skin_must_be_positive_and_finite() {
+    let mut e = scene(1e8, 0.5, TimeStep::default()).engine;
+    for bad in [0.0, -1e-4, f64::NAN, f64::INFINITY] {
+        match e.set_skin(bad) {
+            Err(DemError::BadInput { field: "skin", .. }) => {}
+            other => panic!("skin {bad}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn orientation_follows_a_steady_spin_when_tracked() {
+    // A free sphere (no gravity, nothing to touch) spinning at ω about a tilted axis turns by
+    // |ω| t. The step's first-order quaternion update turns by 2 atan(|ω| dt / 2) per step, short
+    // by (|ω| dt)³/12: over 10⁴ steps of 10⁻⁴ rad that is 8·10⁻¹⁰ rad, so 10⁻⁸ rad is the bound.
+    let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
+    let bed = FixedSpheres::new(vec![DVec3::new(1.0, 0.0, 0.0)], vec![0.004]);
+    let mut e = Engine::new(law, bed, DVec3::ZERO, 1e-5);
+    e.add_sphere(DVec3::ZERO, 0.004, 2650.0);
+    let omega = DVec3::new(1.0, 2.0, -2.0) / 3.0 * 10.0;
+    e.set_angular_velocity(0, omega);
+    assert_eq!(e.orientation(0), None, "not integrated unless asked");
+    e.track_orientation(true);
+    for _ in 0..10_000 {
+        e.step().unwrap();
+    }
+    let q = e.orientation(0).unwrap();
+    let expected = DQuat::from_scaled_axis(omega * e.time());
+    let (axis, angle) = q.to_axis_angle();
+    let (axis0, angle0) = expected.to_axis_angle();
+    assert!((angle - angle0).abs() < 1e-8, "angle {angle} vs {angle0}");
+    assert!((axis - axis0).length() < 1e-12, "axis {axis} vs {axis0}");
+    assert!((q.length() - 1.0).abs() < 1e-15);
+    // Off again: the orientation is no longer reported (nor integrated).
+    e.track_orientation(false);
+    assert_eq!(e.orientation(0), None);
+}
