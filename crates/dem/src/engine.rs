@@ -1493,6 +1493,9 @@ fn bed_contacts<L: ContactLaw, const TRACK: bool>(
     }
     // Summed in locals and stored once: through `load` every term would be a load and a store.
     let mut acc = Load::default();
+    if scene.events {
+        c.now.clear();
+    }
     let overlap_limit = |kin: &Kinematics| kin.overlap > 0.1 * kin.radius1.min(kin.radius2);
     let unstable = || DemError::Unstable {
         body: i,

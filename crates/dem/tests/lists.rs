@@ -1,6 +1,7 @@
-//! Neighbour lists and optional state: the Verlet skin changes how often lists are rebuilt and
-//! how many candidates a step checks, never a result (open contacts carry their histories
-//! through a rebuild); orientations, when integrated, follow the spin.
+//! Neighbour lists and what depends on them: the Verlet skin changes how often lists are rebuilt
+//! and how many candidates a step checks, never a result (open contacts carry their histories
+//! through a rebuild); contact events open and close in turn; orientations, when integrated,
+//! follow the spin.
 
 mod common;
 
@@ -8,7 +9,7 @@ use common::{pushed, scene};
 use entrain_contact::glam::{DQuat, DVec3};
 use entrain_contact::{Law, LinearNormal, Tension};
 use entrain_dem::scenes::settling_box;
-use entrain_dem::{DemError, Engine, FixedSpheres, TimeStep};
+use entrain_dem::{DemError, Engine, FixedSpheres, Partner, Recorders, RunControl, TimeStep};
 
 /// The grain of the paper's scene pushed out of its pocket (F/W = 5 for one free-fall time, far
 /// above the threshold) and followed for `steps` steps: positions and spins, bit for bit.
@@ -114,4 +115,61 @@ fn orientation_follows_a_steady_spin_when_tracked() {
     // Off again: the orientation is no longer reported (nor integrated).
     e.track_orientation(false);
     assert_eq!(e.orientation(0), None);
+}
+
+/// Runs with contact events recorded.
+fn with_events(duration: f64) -> RunControl {
+    RunControl {
+        duration,
+        record: Recorders {
+            contacts: true,
+            ..Recorders::default()
+        },
+        ..RunControl::default()
+    }
+}
+
+#[test]
+fn a_resting_grain_opens_its_three_contacts_once() {
+    // The settled grain touches its three pocket spheres: three openings at the first step,
+    // then nothing for 2 ms (4,000 steps) of rest.
+    let mut e = scene(1e8, 0.5, TimeStep::default()).engine;
+    let out = e.run(&with_events(2e-3)).unwrap();
+    let events = &out.records.contacts;
+    assert_eq!(events.len(), 3, "{events:?}");
+    assert!(events.iter().all(|c| c.opened && c.body == 0));
+    let mut partners: Vec<_> = events.iter().map(|c| c.partner).collect();
+    partners.dedup();
+    assert_eq!(partners.len(), 3);
+    assert!(partners.iter().all(|p| matches!(p, Partner::Fixed(_))));
+}
+
+#[test]
+fn contact_events_alternate_and_end_where_the_contacts_are() {
+    // A grain rolling over the bed opens and closes many contacts:
+    // for each partner the events must alternate, opened first, and those left open at the end
+    // must be exactly the contacts open then. Repeated or lost events break one or the other.
+    let s = scene(1e8, 0.5, TimeStep::default());
+    let weight = s.engine.mass(0) * s.engine.gravity().length();
+    // The paper's three-pocket push (F/W 4 for 0.22 t_ff, Fig. 11d), followed for 6 t_ff.
+    let mut e = pushed(&s, 4.0 * weight, 0.22 * s.pivot.free_fall_time());
+    let out = e.run(&with_events(6.0 * s.pivot.free_fall_time())).unwrap();
+    eprintln!("{} events", out.records.contacts.len());
+    let events = &out.records.contacts;
+    let mut open = std::collections::BTreeMap::<u32, bool>::new();
+    for c in events {
+        let Partner::Fixed(j) = c.partner else {
+            panic!("only the bed here: {c:?}")
+        };
+        let was = open.insert(j, c.opened).unwrap_or(false);
+        assert_ne!(was, c.opened, "partner {j}: two {} in a row", c.opened);
+    }
+    let closes = events.iter().filter(|c| !c.opened).count();
+    assert!(
+        closes >= 6,
+        "the grain should have left several contacts ({closes})"
+    );
+    let still_open = open.values().filter(|o| **o).count();
+    assert_eq!(still_open, e.contacts_with_history(0));
+    assert!(events.windows(2).all(|w| w[0].time <= w[1].time));
 }
