@@ -175,6 +175,8 @@ pub struct Engine<L: ContactLaw> {
     scheme: Scheme,
     time: f64,
     skin: f64,
+    /// Whether the skin was set with [`Engine::set_skin`] (it then no longer follows the radii).
+    skin_set: bool,
     // Mobile bodies.
     position: Vec<DVec3>,
     velocity: Vec<DVec3>,
@@ -221,6 +223,7 @@ impl<L: ContactLaw> Engine<L> {
             scheme: Scheme::VelocityVerlet,
             time: 0.0,
             skin,
+            skin_set: false,
             position: vec![],
             velocity: vec![],
             angular_velocity: vec![],
@@ -267,8 +270,12 @@ impl<L: ContactLaw> Engine<L> {
             listed_at: DVec3::splat(f64::INFINITY),
             ..BodyContacts::default()
         });
-        // Mobile spheres may be larger than any bed sphere: the skin follows the largest.
-        self.skin = self.skin.max(0.1 * radius);
+        // Mobile spheres may be larger than any bed sphere: the default skin follows the
+        // largest, and every list made with the old reach is redone.
+        if !self.skin_set && 0.1 * radius > self.skin {
+            self.skin = 0.1 * radius;
+            self.invalidate_lists();
+        }
         self.evaluated = false;
         self.energy_origin = None;
         self.position.len() - 1
@@ -303,7 +310,8 @@ impl<L: ContactLaw> Engine<L> {
         self.energy_origin = None;
     }
 
-    /// Sets the Verlet skin (m, finite and > 0; 0.1 of the largest radius by default): how far
+    /// Sets the Verlet skin (m, finite and > 0; by default 0.1 of the largest radius, bed or
+    /// mobile, and it stays as set when larger spheres are added): how far
     /// beyond touching a pair is listed, so lists are rebuilt only after a body has moved half
     /// of it. It trades list rebuilds against candidates checked per step and never changes a
     /// result: open contacts keep their histories through a rebuild.
@@ -316,12 +324,17 @@ impl<L: ContactLaw> Engine<L> {
             });
         }
         self.skin = skin;
-        // Every list is redone at the next evaluation, with the new reach.
+        self.skin_set = true;
+        self.invalidate_lists();
+        Ok(())
+    }
+
+    /// Has every neighbour list redone at the next evaluation (the reach has changed).
+    fn invalidate_lists(&mut self) {
         for c in &mut self.contacts {
             c.listed_at = DVec3::splat(f64::INFINITY);
         }
         self.pairs.invalidate();
-        Ok(())
     }
 
     /// The Verlet skin (m).
@@ -348,6 +361,14 @@ impl<L: ContactLaw> Engine<L> {
     pub fn track_energy(&mut self, on: bool) {
         if on != self.track_energy {
             self.energy_origin = None;
+        }
+        if on && !self.track_energy {
+            // Loads evaluated without the account lack their dashpot parts, and the last drifts
+            // are stale: evaluate afresh and start the trapezoid as at the start of a run.
+            self.evaluated = false;
+            self.last_drift
+                .iter_mut()
+                .for_each(|d| *d = (DVec3::ZERO, DVec3::ZERO));
         }
         self.track_energy = on;
     }
@@ -421,7 +442,7 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// Orientation of body i, while orientations are integrated ([`Engine::track_orientation`]):
-    /// the turn since they were switched on (identity at the start).
+    /// the turn since they were last switched on.
     pub fn orientation(&self, i: usize) -> Option<DQuat> {
         self.track_orientation.then(|| self.orientation[i])
     }
@@ -430,6 +451,11 @@ impl<L: ContactLaw> Engine<L> {
     /// sphere depends on its orientation, so a scene that does not record it skips the
     /// quaternion update and its normalisation in every step.
     pub fn track_orientation(&mut self, on: bool) {
+        if on && !self.track_orientation {
+            self.orientation
+                .iter_mut()
+                .for_each(|q| *q = DQuat::IDENTITY);
+        }
         self.track_orientation = on;
     }
 
@@ -881,6 +907,8 @@ impl<L: ContactLaw> Engine<L> {
     fn pair_forces(&mut self, advance: f64) -> Result<(), DemError> {
         if self.pairs.stale(&self.position, 0.5 * self.skin) {
             self.pairs.rebuild(&self.position, &self.radius, self.skin);
+        } else {
+            self.pairs.dropped_open.clear();
         }
         let m = self.pairs.pairs.len();
         self.pair_out.resize(m, PairOut::default());
@@ -985,6 +1013,14 @@ impl<L: ContactLaw> Engine<L> {
             }
         }
         if self.record_contacts {
+            for p in &self.pairs.dropped_open {
+                self.events.push(ContactEvent {
+                    time: self.time,
+                    body: p[0] as usize,
+                    partner: Partner::Mobile(p[1]),
+                    opened: false,
+                });
+            }
             for (p, out) in self.pairs.pairs.iter().zip(&self.pair_out) {
                 if out.was != out.touching {
                     self.events.push(ContactEvent {
@@ -1487,6 +1523,11 @@ fn bed_contacts<L: ContactLaw, const TRACK: bool>(
     c: &mut BodyContacts<L::State>,
     load: &mut Load,
 ) -> Result<(), DemError> {
+    if a.inv_mass == 0.0 {
+        // An infinite mass (infinite density) is no mobile body: refused as the general
+        // sphere–sphere contact refuses two fixed bodies.
+        return Err(entrain_contact::ContactError::BothFixed.into());
+    }
     let half = 0.5 * scene.skin;
     if (a.position - c.listed_at).length_squared() > half * half {
         relist(scene, a, c);

@@ -21,6 +21,9 @@ pub(crate) struct PairList<S> {
     /// times two plus its side (0: first body). In pair order, so a body's sum has one order.
     pub offsets: Vec<u32>,
     pub entries: Vec<u32>,
+    /// Pairs that were touching and left the list at the last rebuild (only with a skin so thin
+    /// that a pair can move from contact to beyond reach in one step): their closings.
+    pub dropped_open: Vec<[u32; 2]>,
     pub rebuilds: u64,
 }
 
@@ -37,6 +40,7 @@ impl<S: Copy> Default for PairList<S> {
             fresh_state: vec![],
             offsets: vec![],
             entries: vec![],
+            dropped_open: vec![],
             rebuilds: 0,
         }
     }
@@ -150,19 +154,30 @@ impl<S: Copy> PairList<S> {
             }
             self.fresh.sort_unstable();
         }
-        // Carry the history of pairs listed before and after (both lists are sorted).
+        // Carry the history of pairs listed before and after (both lists are sorted), and note
+        // the open pairs that are not listed any more.
         self.fresh_state.clear();
+        self.dropped_open.clear();
         let mut old = 0;
         for p in &self.fresh {
             while old < self.pairs.len() && self.pairs[old] < *p {
+                if self.state[old].is_some() {
+                    self.dropped_open.push(self.pairs[old]);
+                }
                 old += 1;
             }
             let carried = if old < self.pairs.len() && self.pairs[old] == *p {
-                self.state[old]
+                old += 1;
+                self.state[old - 1]
             } else {
                 None
             };
             self.fresh_state.push(carried);
+        }
+        for k in old..self.pairs.len() {
+            if self.state[k].is_some() {
+                self.dropped_open.push(self.pairs[k]);
+            }
         }
         std::mem::swap(&mut self.pairs, &mut self.fresh);
         std::mem::swap(&mut self.state, &mut self.fresh_state);

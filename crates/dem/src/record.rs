@@ -56,7 +56,7 @@ pub struct EnergySample {
 }
 
 /// The partner of a contact event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Partner {
     /// A fixed sphere of the bed.
     Fixed(u32),

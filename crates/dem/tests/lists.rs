@@ -9,7 +9,9 @@ use common::{pushed, scene};
 use entrain_contact::glam::{DQuat, DVec3};
 use entrain_contact::{Law, LinearNormal, Tension};
 use entrain_dem::scenes::settling_box;
-use entrain_dem::{DemError, Engine, FixedSpheres, Partner, Recorders, RunControl, TimeStep};
+use entrain_dem::{
+    ContactEvent, DemError, Engine, FixedSpheres, Partner, Recorders, RunControl, TimeStep,
+};
 
 /// The grain of the paper's scene pushed out of its pocket (F/W = 5 for one free-fall time, far
 /// above the threshold) and followed for `steps` steps: positions and spins, bit for bit.
@@ -48,33 +50,65 @@ fn the_skin_never_changes_a_result() {
     }
 }
 
+/// Each partner's events alternate, opened first; returns how many contacts are left open.
+fn check_alternation(events: &[ContactEvent]) -> usize {
+    let mut open = std::collections::BTreeMap::<(usize, Partner), bool>::new();
+    for c in events {
+        let key = (c.body, c.partner);
+        let was = open.insert(key, c.opened).unwrap_or(false);
+        assert_ne!(was, c.opened, "{key:?}: two {} in a row", c.opened);
+    }
+    open.values().filter(|o| **o).count()
+}
+
 #[test]
 fn the_skin_of_mobile_pairs_never_changes_a_result_either() {
     // Many grains, walls and mobile–mobile pairs: the pair list is rebuilt with the new reach.
+    // A skin of 10⁻⁸ m is thinner than a step's travel, so the list is rebuilt every step and
+    // touching pairs can leave it between two steps: their closings must still be recorded.
     let run = |skin: Option<f64>| {
         let mut e = settling_box(300);
         if let Some(skin) = skin {
             e.set_skin(skin).unwrap();
         }
-        for _ in 0..1500 {
-            e.step().unwrap();
-        }
+        let out = e.run(&with_events(1500.0 * e.dt())).unwrap();
         let bits: Vec<_> = (0..e.len())
             .map(|i| e.position(i).to_array().map(f64::to_bits))
             .collect();
-        (bits, e.energy().slip.to_bits(), e.pair_stats().0)
+        check_alternation(&out.records.contacts);
+        let mobile_events = out
+            .records
+            .contacts
+            .iter()
+            .filter(|c| matches!(c.partner, Partner::Mobile(_)))
+            .count();
+        (
+            bits,
+            e.energy().slip.to_bits(),
+            e.pair_stats().0,
+            out.records.contacts.len(),
+            mobile_events,
+        )
     };
-    let (default, slip, pairs) = run(None);
+    let (default, slip, pairs, events, mobile) = run(None);
     assert!(
         pairs > 100,
         "the grains should be crowding by now ({pairs} pairs)"
     );
     assert!(f64::from_bits(slip) > 0.0, "friction should have acted");
-    for skin in [1e-4, 3e-3] {
-        let (other, other_slip, other_pairs) = run(Some(skin));
+    assert!(
+        mobile > 10,
+        "grains should have touched each other ({mobile} events)"
+    );
+    for skin in [1e-8, 1e-4, 3e-3] {
+        let (other, other_slip, other_pairs, other_events, _) = run(Some(skin));
         eprintln!("skin {skin:e} m: {other_pairs} candidate pairs (default {pairs})");
         assert_eq!(other, default, "skin {skin:e} m changed the positions");
         assert_eq!(other_slip, slip, "skin {skin:e} m changed the slip energy");
+        assert_eq!(
+            other_events, events,
+            "skin {skin:e} m changed the contact events"
+        );
     }
 }
 
@@ -112,9 +146,13 @@ fn orientation_follows_a_steady_spin_when_tracked() {
     assert!((angle - angle0).abs() < 1e-8, "angle {angle} vs {angle0}");
     assert!((axis - axis0).length() < 1e-12, "axis {axis} vs {axis0}");
     assert!((q.length() - 1.0).abs() < 1e-15);
-    // Off again: the orientation is no longer reported (nor integrated).
+    // Off again: the orientation is no longer reported (nor integrated); on once more, it
+    // counts from there.
     e.track_orientation(false);
     assert_eq!(e.orientation(0), None);
+    e.step().unwrap();
+    e.track_orientation(true);
+    assert_eq!(e.orientation(0), Some(DQuat::IDENTITY));
 }
 
 /// Runs with contact events recorded.
@@ -156,20 +194,44 @@ fn contact_events_alternate_and_end_where_the_contacts_are() {
     let out = e.run(&with_events(6.0 * s.pivot.free_fall_time())).unwrap();
     eprintln!("{} events", out.records.contacts.len());
     let events = &out.records.contacts;
-    let mut open = std::collections::BTreeMap::<u32, bool>::new();
-    for c in events {
-        let Partner::Fixed(j) = c.partner else {
-            panic!("only the bed here: {c:?}")
-        };
-        let was = open.insert(j, c.opened).unwrap_or(false);
-        assert_ne!(was, c.opened, "partner {j}: two {} in a row", c.opened);
-    }
+    assert!(
+        events
+            .iter()
+            .all(|c| matches!(c.partner, Partner::Fixed(_))),
+        "only the bed here"
+    );
+    let still_open = check_alternation(events);
     let closes = events.iter().filter(|c| !c.opened).count();
     assert!(
         closes >= 6,
         "the grain should have left several contacts ({closes})"
     );
-    let still_open = open.values().filter(|o| **o).count();
     assert_eq!(still_open, e.contacts_with_history(0));
     assert!(events.windows(2).all(|w| w[0].time <= w[1].time));
+}
+
+#[test]
+fn a_larger_sphere_added_later_widens_the_skin_and_redoes_the_lists() {
+    // A 1 mm grain 0.15 mm from a 1 mm bed sphere is no candidate with the 0.1 mm skin. Adding a
+    // 20 mm sphere far away widens the default skin to 2 mm; the grain then moves into contact
+    // by less than the new half skin. Lists made with the old reach must be redone, or the
+    // contact is missed and the grain feels nothing.
+    let law = Law::normal_only(LinearNormal::new(1e6, 0.0, Tension::Allowed).unwrap());
+    let bed = FixedSpheres::new(vec![DVec3::ZERO], vec![1e-3]);
+    let mut e = Engine::new(law, bed, DVec3::ZERO, 1e-7);
+    e.add_sphere(DVec3::new(2.15e-3, 0.0, 0.0), 1e-3, 2650.0);
+    e.step().unwrap();
+    assert_eq!(e.candidates(0), 0);
+    e.add_sphere(DVec3::new(1.0, 0.0, 0.0), 20e-3, 2650.0);
+    assert_eq!(e.skin(), 2e-3);
+    e.set_position(0, DVec3::new(1.99e-3, 0.0, 0.0));
+    e.step().unwrap();
+    assert!(
+        e.velocity(0).x > 0.0,
+        "the overlap must push the grain away"
+    );
+    // A skin set by hand stays as set.
+    e.set_skin(1e-4).unwrap();
+    e.add_sphere(DVec3::new(-1.0, 0.0, 0.0), 30e-3, 2650.0);
+    assert_eq!(e.skin(), 1e-4);
 }
