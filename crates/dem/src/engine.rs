@@ -131,18 +131,21 @@ struct BodyContacts<S> {
     events: Vec<(u32, bool)>,
 }
 
+impl<S: Copy + Default> Near<S> {
+    /// The history of the contact: the stored one while open, a fresh one otherwise.
+    fn live(&self) -> S {
+        if self.open { self.state } else { S::default() }
+    }
+}
+
 impl<S: Copy + Default> BodyContacts<S> {
-    /// The history of the contact with a key (a fixed index, or WALL_TAG | wall), if open.
-    fn state_of(&self, key: u32) -> S {
-        if key >= WALL_TAG {
-            self.walls.iter().find(|(k, _)| *k == key).map(|(_, s)| *s)
-        } else {
-            self.near
-                .iter()
-                .find(|n| n.open && n.index == key)
-                .map(|n| n.state)
-        }
-        .unwrap_or_default()
+    /// The history of the contact with wall `w`, a fresh one when it is not open.
+    fn wall_state(&self, w: usize) -> S {
+        let key = WALL_TAG | w as u32;
+        self.walls
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or_else(S::default, |(_, s)| *s)
     }
 
     /// Open contacts that carry history.
@@ -558,13 +561,12 @@ impl<L: ContactLaw> Engine<L> {
             let c = &self.contacts[i];
             for n in &c.near {
                 if let Ok(Some(kin)) = Kinematics::sphere_fixed(&a, n.centre, n.radius) {
-                    let s = if n.open { n.state } else { L::State::default() };
-                    visit(i, None, &kin, &s);
+                    visit(i, None, &kin, &n.live());
                 }
             }
             for (w, wall) in self.walls.iter().enumerate() {
                 if let Ok(Some(kin)) = wall.contact(&a) {
-                    visit(i, None, &kin, &c.state_of(WALL_TAG | w as u32));
+                    visit(i, None, &kin, &c.wall_state(w));
                 }
             }
         }
@@ -585,15 +587,12 @@ impl<L: ContactLaw> Engine<L> {
         let c = &self.contacts[i];
         for n in &c.near {
             if let Ok(Some(kin)) = Kinematics::sphere_fixed(&a, n.centre, n.radius) {
-                let s = if n.open { n.state } else { L::State::default() };
-                stored += self.law.stored_energy(&kin, &s);
+                stored += self.law.stored_energy(&kin, &n.live());
             }
         }
         for (w, wall) in self.walls.iter().enumerate() {
             if let Ok(Some(kin)) = wall.contact(&a) {
-                stored += self
-                    .law
-                    .stored_energy(&kin, &c.state_of(WALL_TAG | w as u32));
+                stored += self.law.stored_energy(&kin, &c.wall_state(w));
             }
         }
         for (p, s) in self.pairs.pairs.iter().zip(&self.pairs.state) {
