@@ -1,0 +1,236 @@
+//! A uniform grid of points, built once by counting sort, for neighbour queries in O(1) each:
+//! the frozen bed of the DEM (queried around mobile grains), overlap checks and pocket searches
+//! of the bed builder.
+
+use glam::DVec3;
+
+/// Points binned into cubic cells; `items[start[c]..start[c + 1]]` are the points of cell `c`,
+/// in ascending index order, and cells are laid out x fastest, then y, then z.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    lo: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    /// Bins points `0..n` (`point(i)`) into cells of edge at least `cell` (the caller picks
+    /// about the largest diameter; a cell that is not finite and > 0 becomes the whole extent).
+    /// The edge is enlarged by factors of 1.5 until there are at most 2n + 64 cells, so memory
+    /// stays O(n) whatever the spread of the points. `n` must fit in `u32`.
+    pub fn new(n: usize, point: impl Fn(usize) -> DVec3, cell: f64) -> Grid {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for i in 0..n {
+            let p = point(i);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        if n == 0 {
+            lo = DVec3::ZERO;
+            hi = DVec3::ZERO;
+        }
+        let extent = hi - lo;
+        let max_cells = 2 * n + 64;
+        let mut cell = if cell.is_finite() && cell > 0.0 {
+            cell
+        } else {
+            extent.max_element().max(1.0)
+        };
+        let dims_for =
+            |cell: f64| -> [f64; 3] { (extent / cell).floor().to_array().map(|d| d + 1.0) };
+        let mut dims = dims_for(cell);
+        // With a finite extent a growing cell reaches one cell per axis (if the cell overflows
+        // to infinity, extent / cell = 0: one cell). An infinite extent (points spread over more
+        // than the f64 range, e.g. at ±1e308) gives NaN, handled below.
+        while extent.is_finite() && dims[0] * dims[1] * dims[2] > max_cells as f64 {
+            cell *= 1.5;
+            dims = dims_for(cell);
+        }
+        // `as usize` saturates and maps NaN to 0; the clamp keeps every axis in [1, max_cells].
+        let mut dims = dims.map(|d| (d as usize).clamp(1, max_cells));
+        let fits = dims[0]
+            .checked_mul(dims[1])
+            .and_then(|a| a.checked_mul(dims[2]))
+            .is_some_and(|c| c <= max_cells);
+        if !extent.is_finite() || !fits {
+            // One cell is always correct: every query then scans every point.
+            dims = [1; 3];
+            cell = f64::INFINITY;
+        }
+        let ncells = dims[0] * dims[1] * dims[2];
+        let mut grid = Grid {
+            lo,
+            cell,
+            dims,
+            start: vec![0; ncells + 1],
+            items: vec![0; n],
+        };
+        let cells: Vec<u32> = (0..n).map(|i| grid.cell_of(point(i)) as u32).collect();
+        for &c in &cells {
+            grid.start[c as usize + 1] += 1;
+        }
+        for c in 0..ncells {
+            grid.start[c + 1] += grid.start[c];
+        }
+        let mut fill = grid.start.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            let slot = &mut fill[c as usize];
+            grid.items[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        grid
+    }
+
+    /// The grid of a slice of points (see [`Grid::new`]).
+    pub fn from_points(points: &[DVec3], cell: f64) -> Grid {
+        Grid::new(points.len(), |i| points[i], cell)
+    }
+
+    /// Cells along x, y and z.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// The cell edge (m; infinite for the one-cell grid of points spread beyond the f64 range).
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    /// Cell coordinate along `axis`, clamped into the grid (NaN to 0). A division, not a
+    /// multiplication by the inverse edge: lattice beds put points exactly on cell boundaries,
+    /// and the DEM's candidate order (hence its force sums, bit for bit) follows these cells.
+    #[inline]
+    fn coord(&self, x: f64, axis: usize) -> usize {
+        let q = (x - self.lo.to_array()[axis]) / self.cell;
+        (q.max(0.0) as usize).min(self.dims[axis] - 1)
+    }
+
+    #[inline]
+    fn cell_of(&self, p: DVec3) -> usize {
+        let [x, y, z] = [self.coord(p.x, 0), self.coord(p.y, 1), self.coord(p.z, 2)];
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
+    /// The cells `[lo, hi]` along `axis` that overlap the interval `[a, b]` (in cells, floored),
+    /// or `None` when it lies wholly outside the grid. NaN ends take the whole axis.
+    #[inline]
+    fn span(&self, a: f64, b: f64, axis: usize) -> Option<(usize, usize)> {
+        let d = self.dims[axis];
+        if b < 0.0 || a >= d as f64 {
+            return None;
+        }
+        let lo = if a >= 0.0 { a as usize } else { 0 };
+        let hi = if b < d as f64 { b as usize } else { d - 1 };
+        Some((lo, hi))
+    }
+
+    /// Calls `visit` with every point whose cell overlaps the cube `p ± reach` (a superset of the
+    /// points within `reach` of `p`), cell by cell (x fastest) and in index order within a cell.
+    #[inline]
+    pub fn query(&self, p: DVec3, reach: f64, mut visit: impl FnMut(usize)) {
+        let a = ((p - reach - self.lo) / self.cell).floor();
+        let b = ((p + reach - self.lo) / self.cell).floor();
+        let (Some(x), Some(y), Some(z)) = (
+            self.span(a.x, b.x, 0),
+            self.span(a.y, b.y, 1),
+            self.span(a.z, b.z, 2),
+        ) else {
+            return;
+        };
+        for k in z.0..=z.1 {
+            for j in y.0..=y.1 {
+                let row = (k * self.dims[1] + j) * self.dims[0];
+                let (from, to) = (
+                    self.start[row + x.0] as usize,
+                    self.start[row + x.1 + 1] as usize,
+                );
+                for &i in &self.items[from..to] {
+                    visit(i as usize);
+                }
+            }
+        }
+    }
+
+    /// Heap bytes held by the grid.
+    pub fn heap_bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.items.capacity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::Stream;
+
+    /// Every point a query must find, by brute force, for points whose extent overflows f64.
+    #[test]
+    fn points_spread_over_more_than_the_f64_range_get_one_cell() {
+        let pts = [
+            DVec3::new(1e308, 0.0, 0.0),
+            DVec3::new(-1e308, 0.0, 0.0),
+            DVec3::new(0.0, -1.7e308, 1.7e308),
+        ];
+        for cell in [0.008, f64::INFINITY, f64::NAN, 0.0] {
+            let g = Grid::from_points(&pts, cell);
+            assert_eq!(g.dims, [1, 1, 1]);
+            for p in pts {
+                let mut found = Vec::new();
+                g.query(p, 0.004, |i| found.push(i));
+                found.sort_unstable();
+                assert_eq!(found, [0, 1, 2]);
+            }
+        }
+    }
+
+    /// A finite but huge extent with a tiny cell stays within the cell budget.
+    #[test]
+    fn the_cell_budget_holds_for_huge_finite_extents() {
+        let pts = [DVec3::ZERO, DVec3::splat(1e300)];
+        let g = Grid::from_points(&pts, 1e-300);
+        assert!(
+            g.dims.iter().product::<usize>() <= 2 * 2 + 64,
+            "{:?}",
+            g.dims
+        );
+        let mut found = Vec::new();
+        g.query(pts[1], 1.0, |i| found.push(i));
+        assert!(found.contains(&1));
+    }
+
+    /// Queries find exactly what a brute-force search finds (after the distance filter), in
+    /// the documented order, for random clouds and reaches, inside and around the grid.
+    #[test]
+    fn queries_match_brute_force() {
+        let mut rng = crate::random::Xoshiro256::new(7);
+        let pts: Vec<DVec3> = (0..500)
+            .map(|_| DVec3::new(rng.uniform(), rng.uniform(), 0.2 * rng.uniform()))
+            .collect();
+        let g = Grid::from_points(&pts, 0.05);
+        for _ in 0..200 {
+            let p = DVec3::new(
+                1.4 * rng.uniform() - 0.2,
+                1.4 * rng.uniform() - 0.2,
+                0.6 * rng.uniform() - 0.2,
+            );
+            let reach = 0.2 * rng.uniform();
+            let mut found = Vec::new();
+            g.query(p, reach, |i| {
+                if pts[i].distance(p) < reach {
+                    found.push(i);
+                }
+            });
+            found.sort_unstable();
+            let brute: Vec<usize> = (0..pts.len())
+                .filter(|&i| pts[i].distance(p) < reach)
+                .collect();
+            assert_eq!(found, brute);
+        }
+        // Far outside: nothing visited at all.
+        let mut visited = 0;
+        g.query(DVec3::new(0.5, 0.5, 10.0), 0.1, |_| visited += 1);
+        assert_eq!(visited, 0);
+    }
+}
