@@ -54,12 +54,13 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { file } => match load(&file) {
             Ok(l) => {
-                let placement = l.bed.placement.as_ref().expect("checked at load");
+                let c = &l.context;
+                let placement = c.placement();
                 println!(
                     "{}: valid — law {}, {} fixed spheres, grain {} m in pocket {}, {} studies",
                     file.display(),
-                    l.law.name(),
-                    l.bed.fixed.len(),
+                    c.law.name(),
+                    c.bed.fixed.len(),
                     placement.grain_diameter(),
                     placement.pocket_index,
                     l.scenario.studies.len()

@@ -2,6 +2,14 @@
 //! outputs), the studies on the DEM and the exact rolling model, parallel runs with resumable
 //! outputs, the paper's figures, and the `entrain` command line.
 //!
+//! The layers, lowest first: [`level`] and [`units`] (the shared vocabulary and the
+//! normalisation), [`context`] (a scenario's resolved physics), [`results`] (typed rows and
+//! `results.csv`), [`response`], [`dem`] and [`search`] (three models answering "given this
+//! pulse, what happened?" and the one threshold search over them), [`sink`] (parallel work
+//! units with resume), [`studies`] (one module per study), [`scenario`] (reading and checking a
+//! scenario), [`figures`] and [`summary`] (outputs across studies), [`run`] (orchestration) and
+//! [`cli`]. `docs/architecture.md` walks through them.
+//!
 //! ```no_run
 //! use entrain_runner::{run::{RunOptions, run}, scenario::load};
 //!
@@ -12,14 +20,20 @@
 //! ```
 
 pub mod cli;
-pub mod electromagnet;
+pub mod context;
+pub mod dem;
 pub mod figures;
-pub mod impact;
+pub mod level;
 pub mod records;
+pub mod response;
 pub mod results;
 pub mod run;
 pub mod scenario;
+pub mod search;
+pub mod sink;
 pub mod studies;
+pub mod summary;
+pub mod units;
 
 use std::path::PathBuf;
 
@@ -68,4 +82,7 @@ pub enum RunnerError {
     /// A plot could not be written.
     #[error(transparent)]
     Plot(#[from] entrain_plot::PlotError),
+    /// A model was asked for something it does not answer.
+    #[error("{0}")]
+    Unsupported(String),
 }

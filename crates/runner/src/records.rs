@@ -2,18 +2,23 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use entrain_contact::ContactLaw;
 use entrain_dem::{Outcome, Partner};
 
 use crate::RunnerError;
+use crate::dem::DemScene;
 use crate::results::write_atomic;
-use crate::studies::DemScene;
+
+fn create_dir(dir: &Path) -> Result<(), RunnerError> {
+    std::fs::create_dir_all(dir).map_err(|source| RunnerError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
 
 /// Writes `runs/<name>_trajectory.csv`, `_energy.csv`, `_contacts.csv` and, with `vtk`,
-/// `vtk/<name>_NNNN.vtp` (the bed and the grain at each sample).
-#[allow(clippy::too_many_arguments)]
+/// `vtk/<name>_NNNN.vtp` (the bed and the grain at each sample); returns the files written.
 pub fn write<L: ContactLaw>(
     out: &Path,
     name: &str,
@@ -22,13 +27,27 @@ pub fn write<L: ContactLaw>(
     energy_scale: f64,
     vtk: bool,
     bed: &entrain_bed::Bed,
-    files: &Mutex<Vec<PathBuf>>,
-) -> Result<(), RunnerError> {
+) -> Result<Vec<PathBuf>, RunnerError> {
     let dir = out.join("runs");
-    std::fs::create_dir_all(&dir).map_err(|source| RunnerError::Io {
-        path: dir.clone(),
-        source,
-    })?;
+    create_dir(&dir)?;
+    let mut written = vec![];
+    for (suffix, text) in [
+        ("trajectory", trajectory(outcome, scene)),
+        ("energy", energies(outcome, energy_scale)),
+        ("contacts", contacts(outcome)),
+    ] {
+        let path = dir.join(format!("{name}_{suffix}.csv"));
+        write_atomic(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    if vtk {
+        written.extend(frames(&out.join("vtk"), name, outcome, bed)?);
+    }
+    Ok(written)
+}
+
+/// The watched grain's samples, with its pivot angle, λ and displacement along the flow.
+fn trajectory<L: ContactLaw>(outcome: &Outcome, scene: &DemScene<L>) -> String {
     let w = &scene.watch;
     let mut t = String::from(
         "t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,theta_rad,lambda,displacement_m\n",
@@ -55,15 +74,17 @@ pub fn write<L: ContactLaw>(
             (p - w.rest).dot(w.flow)
         );
     }
+    t
+}
+
+/// The energy account's samples, with the two normalised energies of Fig. 11.
+fn energies(outcome: &Outcome, energy_scale: f64) -> String {
     let mut e = String::from(
         "t_s,kinetic_translational_J,kinetic_rotational_J,potential_J,stored_J,viscous_J,friction_J,external_work_J,residual_J,potential_norm,kinetic_norm\n",
     );
-    let u0 = outcome
-        .records
-        .energies
-        .first()
-        .map_or(0.0, |s| s.potential);
-    for s in &outcome.records.energies {
+    let samples = &outcome.records.energies;
+    let u0 = samples.first().map_or(0.0, |s| s.potential);
+    for s in samples {
         let _ = writeln!(
             e,
             "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
@@ -80,6 +101,11 @@ pub fn write<L: ContactLaw>(
             (s.kinetic_translational + s.kinetic_rotational) / energy_scale
         );
     }
+    e
+}
+
+/// Contacts opened and closed.
+fn contacts(outcome: &Outcome) -> String {
     let mut c = String::from("t_s,body,partner_kind,partner,opened\n");
     for ev in &outcome.records.contacts {
         let (kind, idx) = match ev.partner {
@@ -89,35 +115,33 @@ pub fn write<L: ContactLaw>(
         };
         let _ = writeln!(c, "{:e},{},{kind},{idx},{}", ev.time, ev.body, ev.opened);
     }
+    c
+}
+
+/// One `.vtp` file per trajectory sample: the bed with the grain where it was.
+fn frames(
+    dir: &Path,
+    name: &str,
+    outcome: &Outcome,
+    bed: &entrain_bed::Bed,
+) -> Result<Vec<PathBuf>, RunnerError> {
+    create_dir(dir)?;
     let mut written = vec![];
-    for (suffix, text) in [("trajectory", t), ("energy", e), ("contacts", c)] {
-        let path = dir.join(format!("{name}_{suffix}.csv"));
-        write_atomic(&path, text.as_bytes())?;
+    let mut frame = bed.clone();
+    for (k, s) in outcome.records.trajectory.iter().enumerate() {
+        if let Some(p) = frame.placement.as_mut() {
+            p.pocket.rest = s.position;
+        }
+        let mut buf = vec![];
+        let path = dir.join(format!("{name}_{k:04}.vtp"));
+        frame
+            .write_vtp_spheres(&mut buf)
+            .map_err(|source| RunnerError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        write_atomic(&path, &buf)?;
         written.push(path);
     }
-    if vtk {
-        let vdir = out.join("vtk");
-        std::fs::create_dir_all(&vdir).map_err(|source| RunnerError::Io {
-            path: vdir.clone(),
-            source,
-        })?;
-        let mut frame = bed.clone();
-        for (k, s) in outcome.records.trajectory.iter().enumerate() {
-            if let Some(p) = frame.placement.as_mut() {
-                p.pocket.rest = s.position;
-            }
-            let mut buf = vec![];
-            let path = vdir.join(format!("{name}_{k:04}.vtp"));
-            frame
-                .write_vtp_spheres(&mut buf)
-                .map_err(|source| RunnerError::Io {
-                    path: path.clone(),
-                    source,
-                })?;
-            write_atomic(&path, &buf)?;
-            written.push(path);
-        }
-    }
-    files.lock().expect("not poisoned").extend(written);
-    Ok(())
+    Ok(written)
 }

@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 
 use entrain_runner::RunnerError;
-use entrain_runner::results::Row;
 use entrain_runner::run::{RunOptions, run};
 use entrain_runner::scenario::load;
 
@@ -23,9 +22,14 @@ fn temp(name: &str) -> PathBuf {
 
 /// A small scenario on the paper's bed and law; `studies` is RON text.
 fn scenario(dir: &Path, studies: &str) -> PathBuf {
+    scenario_with(dir, "", studies)
+}
+
+/// The same with more scenario fields (RON text ending in a comma), e.g. `pulse: HalfSine,`.
+fn scenario_with(dir: &Path, fields: &str, studies: &str) -> PathBuf {
     let s = root().join("scenarios");
     let text = format!(
-        "(\n    name: \"small\",\n    law: Path(\"{}\"),\n    bed: Path(\"{}\"),\n    studies: [\n{studies}\n    ],\n    outputs: (plots: false),\n)\n",
+        "(\n    name: \"small\",\n    law: Path(\"{}\"),\n    bed: Path(\"{}\"),\n    {fields}\n    studies: [\n{studies}\n    ],\n    outputs: (plots: false),\n)\n",
         s.join("contacts/table1.ron").display(),
         s.join("beds/paper.ron").display(),
     );
@@ -105,15 +109,45 @@ fn small_threshold(dir: &Path) -> PathBuf {
     )
 }
 
-/// The rows as CSV lines without their wall times (NaN fields compare equal as text).
+/// A row of `results.csv` as a user reads it: the columns by name, numbers parsed (empty is
+/// "not computed").
+#[derive(Debug, Clone)]
+struct Row {
+    line: String,
+    cols: Vec<String>,
+}
+
+impl Row {
+    fn col(&self, name: &str) -> &str {
+        let i = entrain_runner::results::COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .unwrap();
+        &self.cols[i]
+    }
+    fn num(&self, name: &str) -> f64 {
+        let s = self.col(name);
+        if s.is_empty() {
+            f64::NAN
+        } else {
+            s.parse().unwrap()
+        }
+    }
+    fn engine(&self) -> &str {
+        self.col("engine")
+    }
+    fn level(&self) -> &str {
+        self.col("level")
+    }
+}
+
+/// The rows as CSV lines without their wall times.
 fn strip_wall(rows: &[Row]) -> Vec<String> {
     rows.iter()
         .map(|r| {
-            Row {
-                wall_s: 0.0,
-                ..r.clone()
-            }
-            .to_csv()
+            let mut c = r.cols.clone();
+            c[13] = String::new();
+            c.join(",")
         })
         .collect()
 }
@@ -123,7 +157,10 @@ fn read_rows(out: &Path) -> Vec<Row> {
         .unwrap()
         .lines()
         .skip(1)
-        .map(|l| Row::from_csv(l).unwrap())
+        .map(|l| Row {
+            line: l.to_string(),
+            cols: l.split(',').map(str::to_string).collect(),
+        })
         .collect()
 }
 
@@ -139,19 +176,23 @@ fn results_do_not_depend_on_the_thread_count_and_match_the_exact_model() {
     assert_eq!(strip_wall(&ra), strip_wall(&rb));
     // The DEM against the exact model, point by point: within the bisection's 1e-3 plus the
     // engine's own gap (≤ 1.5e-4 on this scene, docs/dem.md).
-    for d in ra.iter().filter(|r| r.engine == "dem") {
+    for d in ra.iter().filter(|r| r.engine() == "dem") {
         let p = ra
             .iter()
-            .find(|r| r.engine == "pivot" && r.level == d.level && r.f_over_w == d.f_over_w)
+            .find(|r| {
+                r.engine() == "pivot"
+                    && r.level() == d.level()
+                    && r.num("f_over_w") == d.num("f_over_w")
+            })
             .unwrap();
-        let gap = d.t_s / p.t_s - 1.0;
+        let gap = d.num("t_s") / p.num("t_s") - 1.0;
         assert!(
             gap.abs() < 1.2e-3,
             "{} F/W {}: {gap:+e}",
-            d.level,
-            d.f_over_w
+            d.level(),
+            d.num("f_over_w")
         );
-        assert!(d.converged && d.runs > 3);
+        assert!(d.col("converged") == "true" && d.num("runs") > 3.0);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -181,7 +222,7 @@ fn an_existing_output_is_kept_and_a_resumed_run_recomputes_nothing() {
     // missing ones were done again, and the result is the same.
     assert_eq!(second.len(), first.len());
     for (x, y) in first.iter().zip(&second).take(first.len() - 3) {
-        assert_eq!(x.to_csv(), y.to_csv());
+        assert_eq!(x.line, y.line);
     }
     assert_eq!(strip_wall(&first), strip_wall(&second));
     assert!(s.files.iter().any(|f| f.ends_with("summary.json")));
@@ -204,20 +245,20 @@ fn the_smallest_force_for_a_duration_matches_the_exact_model() {
     run(&loaded, &options(&out, 2)).unwrap();
     let rows = read_rows(&out);
     assert_eq!(rows.len(), 6);
-    for d in rows.iter().filter(|r| r.engine == "dem") {
+    for d in rows.iter().filter(|r| r.engine() == "dem") {
         let p = rows
             .iter()
-            .find(|r| r.engine == "pivot" && r.t_norm == d.t_norm)
+            .find(|r| r.engine() == "pivot" && r.num("t_norm") == d.num("t_norm"))
             .unwrap();
         // The bisection's 1e-3 on F plus the engine's own gap.
-        let gap = d.f_over_w / p.f_over_w - 1.0;
-        assert!(gap.abs() < 1.2e-3, "T_norm {}: {gap:+e}", d.t_norm);
+        let gap = d.num("f_over_w") / p.num("f_over_w") - 1.0;
+        assert!(gap.abs() < 1.2e-3, "T_norm {}: {gap:+e}", d.num("t_norm"));
         // Eq. 5 asks for more force than the exact model (it over-predicts durations).
         let c = rows
             .iter()
-            .find(|r| r.engine == "closed_form" && r.t_norm == d.t_norm)
+            .find(|r| r.engine() == "closed_form" && r.num("t_norm") == d.num("t_norm"))
             .unwrap();
-        assert!(c.f_over_w > p.f_over_w);
+        assert!(c.num("f_over_w") > p.num("f_over_w"));
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -267,22 +308,138 @@ fn the_chung_ooi_scenario_meets_its_references() {
     let out = dir.join("out");
     run(&loaded, &options(&out, 2)).unwrap();
     let rows = read_rows(&out);
-    let tests: std::collections::BTreeSet<char> =
-        rows.iter().filter_map(|r| r.study.chars().next()).collect();
+    let tests: std::collections::BTreeSet<char> = rows
+        .iter()
+        .filter_map(|r| r.col("study").chars().next())
+        .collect();
     assert_eq!(tests.len(), 8, "{tests:?}");
     let mut checked = 0;
-    for r in rows.iter().filter(|r| r.error.is_finite()) {
+    for r in rows.iter().filter(|r| r.num("error").is_finite()) {
         // Hertz peak overlap (tests 1–2) to 1e-5 at 1000 steps a contact; the restitution and
         // the sliding limits to 2e-3 (the dashpot sees the half-step velocity, first order in
         // dt; the lever arm is R − δ/2, not R): crates/dem/tests/chung_ooi.rs has the detail.
-        let bar = if r.study.starts_with('1') || r.study.starts_with('2') {
+        let study = r.col("study");
+        let bar = if study.starts_with('1') || study.starts_with('2') {
             1e-5
         } else {
             2e-3
         };
-        assert!(r.error < bar, "{} {}: {:e}", r.study, r.level, r.error);
+        assert!(
+            r.num("error") < bar,
+            "{study} {}: {:e}",
+            r.level(),
+            r.num("error")
+        );
         checked += 1;
     }
     assert!(checked >= 20, "only {checked} rows have a reference");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Regression (issue 11): a sweep cell whose grain crossed the crest was reported `rocked` when
+/// the DEM's λ at the crest landed a hair under 1 (F/W 1, T_norm 0.5 and F/W 2, T_norm 0.2 on
+/// the paper's scene gave λ = 0.9999997 with one pocket passed). A grain over the crest has
+/// moved: every DEM cell that passed a pocket or reached λ ≥ 1 must read `moved`, and every
+/// other `rocked`.
+#[test]
+fn a_sweep_cell_over_the_crest_is_moved_whatever_its_lambda() {
+    let dir = temp("sweep-crest");
+    let p = scenario(
+        &dir,
+        "        Sweep((name: \"grid\", engine: Dem, f_over_w: [1.0, 2.0], t_norm: [0.2, 0.5])),",
+    );
+    let loaded = load(&p).unwrap();
+    let out = dir.join("out");
+    run(&loaded, &options(&out, 2)).unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 4);
+    let mut below_one = 0;
+    for r in &rows {
+        let (lambda, pockets) = (r.num("lambda_reached"), r.num("pockets"));
+        let moved = pockets >= 1.0 || lambda >= 1.0;
+        assert_eq!(
+            r.level(),
+            if moved { "moved" } else { "rocked" },
+            "{}",
+            r.line
+        );
+        below_one += usize::from(pockets >= 1.0 && lambda < 1.0);
+    }
+    // The two cells of the report are among them: over the crest with λ a hair under 1.
+    assert!(below_one >= 2, "{rows:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Regression (issue 11): `i_norm` was F/W · T/t_ff for every pulse shape. It is the impulse
+/// ∫F dt / (W t_ff): here checked against the pulse's force history integrated by the
+/// midpoint rule over 20,000 intervals (error ~1e-9 relative for a half sine, far below the
+/// 1e-6 asked), for a half-sine pulse, whose impulse is 2/π of F·T.
+#[test]
+fn the_normalised_impulse_is_the_integral_of_the_pulse() {
+    let dir = temp("impulse");
+    let p = scenario_with(
+        &dir,
+        "pulse: HalfSine,",
+        "        Threshold((name: \"t\", engines: [Pivot], levels: [Crest], f_over_w: [2.0, 5.0])),",
+    );
+    let loaded = load(&p).unwrap();
+    let out = dir.join("out");
+    run(&loaded, &options(&out, 1)).unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 2);
+    let pivot = loaded.context.pivot;
+    for r in &rows {
+        let (force, duration) = (r.num("f_over_w") * pivot.weight, r.num("t_s"));
+        let forcing =
+            entrain_pivot::Forcing::pulse(entrain_pivot::Shape::HalfSine, force, duration).unwrap();
+        let n = 20_000;
+        let h = duration / n as f64;
+        let impulse: f64 = (0..n).map(|k| forcing.at((k as f64 + 0.5) * h) * h).sum();
+        let expected = impulse / (pivot.weight * pivot.free_fall_time());
+        let i_norm = r.num("i_norm");
+        assert!(
+            (i_norm / expected - 1.0).abs() < 1e-6,
+            "{i_norm} vs {expected}"
+        );
+        // Not the peak times the duration.
+        assert!(
+            (i_norm / (r.num("f_over_w") * r.num("t_norm")) - 2.0 / std::f64::consts::PI).abs()
+                < 1e-12
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Regression (issue 11): the closed form with a non-rectangular pulse passed `check` and then
+/// wrote empty rows with no message. `check` refuses it, naming the study and the pulse; the
+/// Theory study, which draws the closed form where it can, draws only the exact model then.
+#[test]
+fn the_closed_form_with_another_pulse_is_refused_by_check() {
+    let dir = temp("closed-form");
+    let p = scenario_with(
+        &dir,
+        "pulse: HalfSine,",
+        "        Threshold((name: \"mine\", engines: [Pivot, ClosedForm], levels: [Crest], f_over_w: [2.0])),",
+    );
+    let e = load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("\"mine\"") && e.contains("HalfSine") && e.contains("rectangular"),
+        "{e}"
+    );
+    assert!(e.contains("small.ron:") && e.contains("engines"), "{e}");
+    let p = scenario_with(
+        &dir,
+        "pulse: Triangular(peak_at: 0.3),",
+        "        Theory((name: \"curves\", lambdas: [1.0], f_over_w: (0.5, 5.0, 3))),",
+    );
+    let loaded = load(&p).unwrap();
+    let out = dir.join("out");
+    run(&loaded, &options(&out, 1)).unwrap();
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 3);
+    assert!(
+        rows.iter()
+            .all(|r| r.engine() == "pivot" && r.num("t_s").is_finite())
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,0 +1,189 @@
+//! The DEM side of a scenario: the settled grain in its pocket ([`DemScene`]), one trial ("given
+//! this pulse, what happened?"), the stop conditions that decide a level as early as possible,
+//! and [`with_scene`], which matches the scenario's law once and hands a monomorphised scene to
+//! a study.
+
+use entrain_contact::{ContactLaw, LawSpec, LawVisitor};
+use entrain_dem::{
+    Engine as DemEngine, ExternalForce, FixedSpheres, Goal, Outcome, Recorders, RunControl, Stop,
+    Wall, Watch,
+};
+use entrain_pivot::Pivot;
+use glam::DVec3;
+
+use crate::RunnerError;
+use crate::context::{Context, Control};
+use crate::level::{Answer, Engine, Level};
+use crate::response::Response;
+use crate::units::Pulse;
+
+/// The settled grain in its pocket, ready to be pushed; cloned for every trial.
+#[derive(Debug, Clone)]
+pub struct DemScene<L: ContactLaw> {
+    /// The engine after settling.
+    pub engine: DemEngine<L>,
+    /// What a run watches.
+    pub watch: Watch,
+    /// The start pocket as the rolling model sees it.
+    pub pivot: Pivot,
+    /// Longest run after the pulse (s).
+    pub max_time: f64,
+}
+
+/// A study that needs the DEM: given the scene built with the scenario's law (one concrete law
+/// type, so the step loop is monomorphised), it runs and returns its output.
+pub trait SceneUser {
+    /// What the study returns.
+    type Output;
+    /// Runs with the scene.
+    fn with<L: ContactLaw>(self, scene: DemScene<L>) -> Result<Self::Output, RunnerError>;
+}
+
+struct Visit<'a, U> {
+    ctx: &'a Context,
+    control: &'a Control,
+    user: U,
+}
+
+impl<U: SceneUser> LawVisitor for Visit<'_, U> {
+    type Output = Result<U::Output, RunnerError>;
+
+    fn visit<L: ContactLaw>(self, law: L) -> Self::Output {
+        let scene = build(law, self.ctx, self.control)?;
+        self.user.with(scene)
+    }
+}
+
+/// Builds and settles the scene of `ctx` with the contact law `law` and the run control
+/// `control`, and hands it to `user`.
+pub fn with_scene<U: SceneUser>(
+    ctx: &Context,
+    law: &LawSpec,
+    control: &Control,
+    user: U,
+) -> Result<U::Output, RunnerError> {
+    law.build(Visit { ctx, control, user })?
+}
+
+/// Builds and settles the DEM scene of a scenario with `law` and `control`.
+pub fn build<L: ContactLaw>(
+    law: L,
+    ctx: &Context,
+    control: &Control,
+) -> Result<DemScene<L>, RunnerError> {
+    let bed = &ctx.bed;
+    let placement = ctx.placement();
+    let pivot = ctx.pivot;
+    let gravity = DVec3::new(0.0, 0.0, -ctx.gravity);
+    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, 1.0);
+    for w in Wall::from_bed(bed) {
+        engine.add_wall(w);
+    }
+    engine.add_sphere(
+        placement.pocket.rest,
+        0.5 * placement.grain_diameter(),
+        ctx.density,
+    );
+    engine.set_scheme(control.scheme);
+    engine.set_time_step(control.step, control.coordination)?;
+    engine.run_for(control.settle_s)?;
+    let chain = placement.chain.iter().map(|l| l.distance).collect();
+    let mut watch = Watch::from_pivot(0, &pivot, engine.position(0), placement.flow, chain);
+    // No crest downstream lower than the first: on a flat layer of equal spheres every pocket
+    // rests at one height and an edge saddle is the lowest way out of any pocket, so when the
+    // first crest is an edge saddle none after it is lower (a vertex crest is higher).
+    let z0 = placement.pocket.rest.z;
+    let r0 = placement.pocket.radii[0];
+    watch.level_chain = matches!(placement.downstream, entrain_bed::Downstream::Edge { .. })
+        && bed
+            .fixed
+            .radii()
+            .iter()
+            .all(|r| (r - r0).abs() < 1e-12 * r0)
+        && placement
+            .chain
+            .iter()
+            .all(|l| (l.rest.z - z0).abs() < 1e-9 * placement.grain_diameter());
+    let max_time = ctx.units.duration(control.max_time_tff);
+    Ok(DemScene {
+        engine,
+        watch,
+        pivot,
+        max_time,
+    })
+}
+
+impl<L: ContactLaw> DemScene<L> {
+    /// Everything at rest: speed and spin below 1e-3 of their scales √(g d) and √(g/d) for
+    /// 0.2 t_ff.
+    pub fn at_rest(&self) -> Stop {
+        let (g, d) = (self.pivot.gravity, self.pivot.diameter);
+        Stop::AtRest {
+            speed: 1e-3 * (g * d).sqrt(),
+            spin: 1e-3 * (g / d).sqrt(),
+            duration: 0.2 * self.pivot.free_fall_time(),
+        }
+    }
+
+    /// The stop conditions that decide `level` as early as possible.
+    pub fn stops_for(&self, level: &Level) -> Vec<Stop> {
+        let goal = match level {
+            Level::Lambda(l) => Goal::Lambda(*l),
+            Level::Crest => Goal::Crest,
+            Level::Pockets { k, .. } => Goal::Pockets(*k),
+        };
+        let mut stops = vec![Stop::Reached(goal), Stop::OutOfEnergy, Stop::FallingBack];
+        if matches!(level, Level::Pockets { .. }) {
+            stops.push(self.at_rest());
+        }
+        stops
+    }
+
+    /// One trial: `pulse` along the flow from the settled state, with `stops` and `record`.
+    pub fn trial(
+        &self,
+        pulse: &Pulse,
+        stops: Vec<Stop>,
+        record: Recorders,
+    ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
+        let mut e = self.engine.clone();
+        let start = e.time();
+        e.add_force(ExternalForce {
+            body: 0,
+            direction: self.watch.flow,
+            history: pulse.forcing()?,
+            start,
+        });
+        let control = RunControl {
+            duration: pulse.duration + self.max_time,
+            stops,
+            watch: Some(self.watch.clone()),
+            record,
+        };
+        let out = e.run(&control)?;
+        Ok((e, out))
+    }
+}
+
+impl<L: ContactLaw> Response for DemScene<L> {
+    fn engine(&self) -> Engine {
+        Engine::Dem
+    }
+
+    fn respond(&self, pulse: &Pulse, decide: Option<&Level>) -> Result<Answer, RunnerError> {
+        let stops = match decide {
+            Some(level) => self.stops_for(level),
+            None => vec![Stop::FallingBack, self.at_rest()],
+        };
+        let (_, out) = self.trial(pulse, stops, Recorders::default())?;
+        Ok(Answer {
+            lambda: out.lambda_max,
+            crossed: out.crest_time.is_some(),
+            pockets: Some(out.pockets),
+        })
+    }
+
+    fn dt(&self) -> Option<f64> {
+        Some(self.engine.dt())
+    }
+}

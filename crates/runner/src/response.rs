@@ -1,0 +1,169 @@
+//! One question, three models: "given this pulse, what happened?" The DEM scene
+//! ([`crate::dem::DemScene`]), the exact rolling model ([`Exact`]) and the closed form
+//! ([`Closed`]) all answer it through [`Response`]; the threshold search ([`crate::search`])
+//! does not know which one it drives.
+
+use entrain_pivot::exact::{self, Options};
+use entrain_pivot::{ClosedForm, Pivot, Shape};
+
+use crate::RunnerError;
+use crate::level::{Answer, Engine, Level};
+use crate::units::Pulse;
+
+/// What is held fixed in a threshold search; the other quantity is searched.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Given {
+    /// The force (N): search the shortest duration.
+    Force(f64),
+    /// The duration (s): search the smallest force.
+    Duration(f64),
+}
+
+impl Given {
+    /// The pulse of the searched value `x` (s for a given force, N for a given duration).
+    pub fn pulse(self, shape: Shape, x: f64) -> Pulse {
+        match self {
+            Given::Force(force) => Pulse {
+                shape,
+                force,
+                duration: x,
+            },
+            Given::Duration(duration) => Pulse {
+                shape,
+                force: x,
+                duration,
+            },
+        }
+    }
+}
+
+/// A model of the grain in its pocket.
+pub trait Response: Sync {
+    /// Which model this is.
+    fn engine(&self) -> Engine;
+
+    /// What happened under `pulse`. With `decide`, the model may stop as soon as it knows
+    /// whether that level is reached; without, it follows the grain until it rests.
+    fn respond(&self, pulse: &Pulse, decide: Option<&Level>) -> Result<Answer, RunnerError>;
+
+    /// The model's own threshold for `level` (the searched value, s or N), where it has a
+    /// precise one: the exact model's root search to 1e-9, Eq. 5 inverted. `None`: the search
+    /// brackets and bisects [`Response::respond`].
+    fn solve(
+        &self,
+        _shape: Shape,
+        _level: &Level,
+        _given: Given,
+    ) -> Option<Result<f64, RunnerError>> {
+        None
+    }
+
+    /// The time step (s), for a model that has one.
+    fn dt(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// The exact rolling model of the pocket (paper Eqs. 2–6 without linearisation).
+#[derive(Debug, Clone, Copy)]
+pub struct Exact<'a> {
+    /// The pocket.
+    pub pivot: &'a Pivot,
+}
+
+/// The relative tolerance of the exact model's thresholds: the project's standard.
+pub const EXACT_RTOL: f64 = 1e-9;
+
+impl Response for Exact<'_> {
+    fn engine(&self) -> Engine {
+        Engine::Pivot
+    }
+
+    fn respond(&self, pulse: &Pulse, _decide: Option<&Level>) -> Result<Answer, RunnerError> {
+        let o = exact::simulate(self.pivot, &pulse.forcing()?, &Options::decide_only())?;
+        Ok(Answer {
+            lambda: o.lambda,
+            crossed: o.crest_time.is_some(),
+            pockets: None,
+        })
+    }
+
+    fn solve(&self, shape: Shape, level: &Level, given: Given) -> Option<Result<f64, RunnerError>> {
+        let lambda = level.theory_lambda();
+        let options = Options::decide_only();
+        Some(
+            match given {
+                Given::Force(f) => {
+                    exact::critical_duration(self.pivot, shape, f, lambda, &options, EXACT_RTOL)
+                }
+                Given::Duration(t) => {
+                    exact::critical_force(self.pivot, shape, t, lambda, &options, EXACT_RTOL)
+                }
+            }
+            .map_err(RunnerError::from),
+        )
+    }
+}
+
+/// The closed form, Eq. 5 of the paper (rectangular pulses only).
+#[derive(Debug, Clone, Copy)]
+pub struct Closed {
+    /// Eq. 5 for the pocket.
+    pub closed: ClosedForm,
+}
+
+impl Closed {
+    /// Eq. 5 for a pocket.
+    pub fn new(pivot: &Pivot) -> Self {
+        Self {
+            closed: ClosedForm::new(*pivot),
+        }
+    }
+
+    fn rectangular(shape: Shape) -> Result<(), RunnerError> {
+        if shape == Shape::Rectangular {
+            Ok(())
+        } else {
+            Err(RunnerError::Unsupported(format!(
+                "the closed form (Eq. 5) is for rectangular pulses only, not {shape:?}"
+            )))
+        }
+    }
+}
+
+impl Response for Closed {
+    fn engine(&self) -> Engine {
+        Engine::ClosedForm
+    }
+
+    /// Eq. 5 solved for λ: λ = (ΣF_θ sinh(T/τ))² / (2 W ρ_θ (−ΣF_ξ)), τ = √(L_arm m_mod/(−ΣF_ξ)).
+    fn respond(&self, pulse: &Pulse, _decide: Option<&Level>) -> Result<Answer, RunnerError> {
+        Self::rectangular(pulse.shape)?;
+        let c = &self.closed;
+        let drive = c.sum_f_theta(pulse.force);
+        let stiff = c.minus_sum_f_xi(pulse.force);
+        let lambda = if drive <= 0.0 {
+            0.0
+        } else {
+            let tau = (c.lever_arm() * c.pivot.modified_mass / stiff).sqrt();
+            let s = drive * (pulse.duration / tau).sinh();
+            s * s / (2.0 * c.pivot.weight * c.rho_theta() * stiff)
+        };
+        Ok(Answer {
+            lambda,
+            crossed: lambda >= 1.0,
+            pockets: None,
+        })
+    }
+
+    fn solve(&self, shape: Shape, level: &Level, given: Given) -> Option<Result<f64, RunnerError>> {
+        let lambda = level.theory_lambda();
+        Some(Self::rectangular(shape).and_then(|()| {
+            match given {
+                Given::Force(f) => self.closed.duration(f, lambda),
+                Given::Duration(t) => self.closed.force(t, lambda),
+            }
+            .map_err(RunnerError::from)
+        }))
+    }
+}

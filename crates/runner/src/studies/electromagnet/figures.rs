@@ -1,0 +1,141 @@
+//! The electromagnet study's figures: Fig. 4 (the shots by class and the λ curves) and Fig. 7
+//! (phase-space trajectories of tracked shots).
+
+use entrain_pivot::electromagnet::Class;
+use entrain_pivot::exact::{Options, simulate};
+use entrain_pivot::{ClosedForm, Forcing, Pivot, force_levels, reference};
+use entrain_plot::{AngleUnit, Curve, Dash, Scale, Series, fig4_threshold, fig7_phase};
+
+use super::{CURVE_POINTS, EXACT_COLOUR, ElectromagnetSpec, Tracked, short, spread};
+use crate::RunnerError;
+
+/// Fig. 4: the shots by class (T in ms, V²) and the λ curves of Eq. 5 (black) and, if asked, of
+/// the exact model (reddish purple), both converted to V² = F/c.
+pub(super) fn fig4(
+    spec: &ElectromagnetSpec,
+    pivot: &Pivot,
+    responses: &[entrain_pivot::electromagnet::Response],
+) -> Result<entrain_plot::Figure, RunnerError> {
+    let v2 = |v: f64| v * v;
+    let t_max_ms = 1e3 * spec.durations[spec.durations.len() - 1];
+    let v2_max = v2(spec.voltages[spec.voltages.len() - 1]);
+    let t_min_ms = 1e3 * spec.durations[0];
+    let v2_min = v2(spec.voltages[0]);
+    let (x_lo, x_hi) = (t_min_ms / 1.15, 1.15 * t_max_ms);
+    let (y_lo, y_hi) = (v2_min / 1.15, 1.15 * v2_max);
+    let names = [
+        (Class::Below, "shots, λ < 0.5"),
+        (Class::Near, "shots, 0.5 ≤ λ < 1 (prior to movement)"),
+        (Class::Moved, "shots, λ ≥ 1 (movement)"),
+    ];
+    let classes: Vec<Curve> = names
+        .iter()
+        .map(|&(class, name)| {
+            let (x, y) = responses
+                .iter()
+                .filter(|r| r.class == class)
+                .map(|r| (1e3 * r.duration, v2(r.voltage)))
+                .unzip();
+            Curve::new(name, x, y)
+        })
+        .collect();
+    // Each curve is traced from the top of the V² axis down through forces log-spaced in their
+    // excess over the static threshold, and stops at the first point past the T axis (T grows
+    // as F falls) or where λ cannot be reached: the curves never come near the threshold, where
+    // T → ∞ and the exact quadrature becomes very slow (minutes within 1e-3 of it).
+    let threshold = pivot.static_threshold();
+    let top = spec.c * y_hi / pivot.weight;
+    let levels = if top > threshold {
+        force_levels(threshold, top, CURVE_POINTS)
+    } else {
+        vec![]
+    };
+    let closed = ClosedForm::new(*pivot);
+    let curve = |name: String, duration: &dyn Fn(f64) -> Option<f64>| {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for &fw in levels.iter().rev() {
+            let force = fw * pivot.weight;
+            let Some(t) = duration(force) else { break };
+            x.push(1e3 * t);
+            y.push(force / spec.c);
+            if 1e3 * t > x_hi {
+                break;
+            }
+        }
+        Curve::new(name, x, y)
+    };
+    let eq5: Vec<Curve> = spec
+        .lambda_levels
+        .iter()
+        .map(|&l| {
+            curve(format!("Eq. 5, λ = {}", short(l)), &|f| {
+                closed.duration(f, l).ok()
+            })
+        })
+        .collect();
+    let mut fig = fig4_threshold(&classes, &eq5);
+    if spec.exact_curves {
+        for (j, &l) in spec.lambda_levels.iter().enumerate() {
+            let c = curve(format!("exact model, λ = {}", short(l)), &|f| {
+                reference::rectangular_duration(pivot, f, l).ok()
+            });
+            fig.push(
+                Series::line(c.name, c.x, c.y)
+                    .with_colour(EXACT_COLOUR)
+                    .with_dash(Dash::nth(j)),
+            );
+        }
+    }
+    fig.title = format!(
+        "Electromagnet sweep: classes of {} shots and λ curves (c = {:e} N/V²)",
+        responses.len(),
+        spec.c
+    );
+    // Log–log: the class boundaries, V² ∝ 1/T for short pulses and the static threshold's
+    // asymptote for long ones, crowd one corner of linear axes.
+    fig.x.scale = Scale::Log10;
+    fig.y.scale = Scale::Log10;
+    fig.x = fig.x.with_range(x_lo, x_hi);
+    fig.y = fig.y.with_range(y_lo, y_hi);
+    Ok(fig.with_size(1200, 800))
+}
+
+/// Fig. 7: θ' against θ of `count` tracked shots, with their fitted force, to the landing in
+/// the next pocket.
+pub(super) fn fig7(
+    pivot: &Pivot,
+    tracked: &[Tracked],
+    count: usize,
+) -> Result<entrain_plot::Figure, RunnerError> {
+    let options = Options {
+        record: true,
+        ..Options::default()
+    };
+    let mut curves = Vec::with_capacity(count);
+    for i in spread(tracked.len(), count.min(tracked.len())) {
+        let s = &tracked[i];
+        let outcome = simulate(
+            pivot,
+            &Forcing::rectangular(s.force_fit, s.duration)?,
+            &options,
+        )?;
+        let (x, y) = outcome
+            .trajectory
+            .iter()
+            .map(|p| (p.theta, p.theta_rate))
+            .unzip();
+        curves.push(Curve::new(
+            format!(
+                "T = {} ms, V² = {} V² (λ = {:.2})",
+                short(1e3 * s.duration),
+                short((s.voltage * s.voltage * 100.0).round() / 100.0),
+                s.lambda
+            ),
+            x,
+            y,
+        ));
+    }
+    let mut fig = fig7_phase(&curves, AngleUnit::Radian);
+    fig.title = "Phase-space trajectories of tracked near-critical shots (fitted force)".into();
+    Ok(fig)
+}

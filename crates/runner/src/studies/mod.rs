@@ -1,0 +1,123 @@
+//! The studies, one module each, all with the same small interface ([`StudySpec`]): a study
+//! checks its own fields against the scenario's [`Context`] and runs, handing its independent
+//! work units to the [`Sink`] (which runs them in parallel, resumes, and appends each row as it
+//! is done). `docs/architecture.md` shows how to add one.
+
+pub mod convergence;
+pub mod electromagnet;
+pub mod impact;
+pub mod run;
+pub mod sweep;
+pub mod theory;
+pub mod threshold;
+
+use serde::{Deserialize, Serialize};
+
+use crate::RunnerError;
+use crate::context::Context;
+use crate::results::Row;
+use crate::sink::Sink;
+
+/// What a study gives back besides its rows on disk.
+#[derive(Debug, Clone, Default)]
+pub struct Output {
+    /// Every row of the study, in the study's order.
+    pub rows: Vec<Row>,
+    /// Energy histories for Fig. 11 (the Run study).
+    pub energies: Vec<EnergyHistory>,
+}
+
+/// One run's energy record, for Fig. 11.
+#[derive(Debug, Clone)]
+pub struct EnergyHistory {
+    /// The run's name.
+    pub name: String,
+    /// The samples.
+    pub samples: Vec<entrain_dem::EnergySample>,
+    /// m g d (J), the scale of the figure's energies.
+    pub scale: f64,
+}
+
+/// The interface of every study.
+pub trait StudySpec: Sync {
+    /// The study's name (unique in the scenario; its rows' `study`).
+    fn name(&self) -> &str;
+    /// Checks the study's fields against the scenario (nothing is run); errors name the field.
+    fn check(&self, ctx: &Context) -> Result<(), RunnerError>;
+    /// Runs the study.
+    fn run(&self, ctx: &Context, sink: &Sink) -> Result<Output, RunnerError>;
+}
+
+/// A study, as written in a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Study {
+    /// For each force level and response, the shortest pulse that reaches it.
+    Threshold(threshold::ThresholdSpec),
+    /// Closed-form and exact curves T(F) for chosen λ.
+    Theory(theory::TheorySpec),
+    /// A force × duration grid, each response classified.
+    Sweep(sweep::SweepSpec),
+    /// One simulation with its recorders (trajectory, energies).
+    Run(run::RunSpec),
+    /// The virtual electromagnet experiment and the calibration fit.
+    Electromagnet(electromagnet::ElectromagnetSpec),
+    /// Run time against error over the step, the stiffness and the integrator.
+    Convergence(convergence::ConvergenceSpec),
+    /// Single impacts (Chung & Ooi's benchmarks), with their own Hertz–Mindlin law.
+    Impact(impact::ImpactSpec),
+}
+
+impl Study {
+    /// The study behind the interface.
+    pub fn spec(&self) -> &dyn StudySpec {
+        match self {
+            Study::Threshold(s) => s,
+            Study::Theory(s) => s,
+            Study::Sweep(s) => s,
+            Study::Run(s) => s,
+            Study::Electromagnet(s) => s,
+            Study::Convergence(s) => s,
+            Study::Impact(s) => s,
+        }
+    }
+
+    /// The study's name.
+    pub fn name(&self) -> &str {
+        self.spec().name()
+    }
+}
+
+/// Values that must be finite and > 0.
+pub(crate) fn positive(x: f64) -> bool {
+    entrain_base::check::positive(x).is_ok()
+}
+
+/// F/W values must be above the pocket's static threshold.
+pub(crate) fn above_static(ctx: &Context, f: &[f64], field: &str) -> Result<(), RunnerError> {
+    let static_fw = ctx.pivot.static_threshold();
+    for &x in f {
+        if !(x.is_finite() && x > static_fw) {
+            return Err(ctx.error(
+                field,
+                format!(
+                    "F/W = {x} must be above the static threshold {static_fw:.4} of this pocket"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `Ok` when `ok`, else an error about `field`.
+pub(crate) fn require(
+    ok: bool,
+    ctx: &Context,
+    field: &str,
+    message: &str,
+) -> Result<(), RunnerError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ctx.error(field, message.to_string()))
+    }
+}

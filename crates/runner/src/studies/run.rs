@@ -1,0 +1,158 @@
+//! The Run study: one simulation of one pulse with its recorders — the trajectory, the energy
+//! account (Fig. 11), the contact events and, if asked, VTK particle files.
+
+use std::time::Instant;
+
+use entrain_contact::ContactLaw;
+use entrain_dem::Recorders;
+use serde::{Deserialize, Serialize};
+
+use super::{EnergyHistory, Output, StudySpec, positive, require};
+use crate::RunnerError;
+use crate::context::Context;
+use crate::dem::{DemScene, SceneUser, with_scene};
+use crate::level::Engine;
+use crate::results::{Id, Kind, Measured, Observed, Row};
+use crate::sink::{Sink, since};
+use crate::units::{Pulse, impulse_norm};
+
+/// The single-run study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Name (also the stem of its trajectory and energy files).
+    pub name: String,
+    /// Force F/W.
+    pub f_over_w: f64,
+    /// Duration T/t_ff.
+    pub t_norm: f64,
+    /// How long to simulate after the push ends, in t_ff (> 0).
+    pub duration_tff: f64,
+    /// Trajectory and energy sampling interval, in t_ff (> 0). Default 0.01.
+    #[serde(default = "default_sample")]
+    pub sample_tff: f64,
+    /// Also write VTK (.vtp) particle files at each sample.
+    #[serde(default)]
+    pub vtk: bool,
+}
+
+fn default_sample() -> f64 {
+    0.01
+}
+
+impl StudySpec for RunSpec {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
+        require(
+            self.f_over_w.is_finite() && self.f_over_w >= 0.0,
+            ctx,
+            "f_over_w",
+            "must be finite and ≥ 0",
+        )?;
+        require(positive(self.t_norm), ctx, "t_norm", "must be > 0")?;
+        require(
+            positive(self.duration_tff),
+            ctx,
+            "duration_tff",
+            "must be > 0",
+        )?;
+        require(
+            positive(self.sample_tff) && self.sample_tff <= self.duration_tff,
+            ctx,
+            "sample_tff",
+            "must be > 0 and ≤ duration_tff",
+        )
+    }
+
+    fn run(&self, ctx: &Context, sink: &Sink) -> Result<Output, RunnerError> {
+        let (row, history) = with_scene(
+            ctx,
+            &ctx.law,
+            &ctx.control,
+            WithDem {
+                spec: self,
+                ctx,
+                sink,
+            },
+        )?;
+        sink.append(&row)?;
+        Ok(Output {
+            rows: vec![row],
+            energies: vec![history],
+        })
+    }
+}
+
+struct WithDem<'a> {
+    spec: &'a RunSpec,
+    ctx: &'a Context,
+    sink: &'a Sink,
+}
+
+impl SceneUser for WithDem<'_> {
+    type Output = (Row, EnergyHistory);
+
+    fn with<L: ContactLaw>(self, mut scene: DemScene<L>) -> Result<Self::Output, RunnerError> {
+        let (spec, ctx) = (self.spec, self.ctx);
+        let t0 = Instant::now();
+        let u = &ctx.units;
+        scene.max_time = u.duration(spec.duration_tff);
+        let pulse = Pulse {
+            shape: ctx.pulse,
+            force: u.force(spec.f_over_w).max(0.0),
+            duration: u.duration(spec.t_norm),
+        };
+        let every = u.duration(spec.sample_tff);
+        let record = Recorders {
+            trajectory: Some(every),
+            bodies: vec![0],
+            energies: Some(every),
+            contacts: true,
+        };
+        let (_, out) = scene.trial(&pulse, vec![], record)?;
+        let files = crate::records::write(
+            self.sink.out(),
+            &spec.name,
+            &out,
+            &scene,
+            u.energy,
+            spec.vtk,
+            &ctx.bed,
+        )?;
+        self.sink.wrote(files);
+        let row = Row {
+            id: Id {
+                study: spec.name.clone(),
+                kind: Kind::Run,
+                engine: Engine::Dem,
+                target: None,
+                case: None,
+                key: format!("run:{}", spec.name),
+            },
+            m: Measured {
+                outcome: Some(Observed::Pockets(out.pockets)),
+                f_over_w: Some(spec.f_over_w),
+                t_s: Some(pulse.duration),
+                t_norm: Some(spec.t_norm),
+                i_norm: Some(impulse_norm(ctx.pulse, spec.f_over_w, spec.t_norm)),
+                lambda_reached: Some(out.lambda_max),
+                pockets: Some(out.pockets),
+                converged: true,
+                runs: 1,
+                dt_s: Some(out.dt),
+                wall_s: since(t0),
+                note: format!("{:?}", out.reason),
+                ..Measured::default()
+            },
+        };
+        let history = EnergyHistory {
+            name: spec.name.clone(),
+            samples: out.records.energies,
+            scale: u.energy,
+        };
+        Ok((row, history))
+    }
+}
