@@ -27,6 +27,7 @@ pub mod forcing;
 pub mod geometry;
 pub mod impulse;
 pub mod reference;
+pub mod stats;
 
 pub use closed_form::{
     ClimbFactor, ClosedForm, ClosedVsExact, Conventions, LeverArm, Normalized, force_levels,
