@@ -21,7 +21,7 @@
 //! # Ok::<(), entrain_pivot::PivotError>(())
 //! ```
 
-use crate::error::{PivotError, Result, positive};
+use crate::error::{PivotError, Result, finite, positive};
 use crate::exact::{End, Options, Outcome, simulate};
 use crate::forcing::Forcing;
 use crate::geometry::Pivot;
@@ -79,13 +79,7 @@ impl Grid {
             });
         }
         for &v in &self.voltages {
-            if !v.is_finite() {
-                return Err(PivotError::OutOfRange {
-                    parameter: "voltage",
-                    value: v,
-                    valid: "finite",
-                });
-            }
+            finite("voltage", v)?;
         }
         for &t in &self.durations {
             positive("duration", t)?;

@@ -1,5 +1,7 @@
 //! The one error type of the crate: what was wrong, where, and the valid range.
 
+use entrain_base::check::{self, BadVector, OutOfRange};
+use glam::DVec3;
 use thiserror::Error;
 
 /// Why a pocket, a forcing or a request was refused, or why no answer exists.
@@ -109,55 +111,61 @@ pub enum PivotError {
 /// Result alias of this crate.
 pub type Result<T, E = PivotError> = std::result::Result<T, E>;
 
+impl PivotError {
+    /// A value refused by `entrain_base::check`, named.
+    fn out_of_range(parameter: &'static str, e: OutOfRange) -> Self {
+        PivotError::OutOfRange {
+            parameter,
+            value: e.value,
+            valid: e.valid,
+        }
+    }
+
+    /// A vector refused by `entrain_base::check`, named.
+    fn bad_vector(parameter: &'static str, e: BadVector) -> Self {
+        PivotError::BadVector {
+            parameter,
+            value: e.value,
+            valid: e.valid,
+        }
+    }
+}
+
+// The checks themselves live in `entrain_base::check`; these only name the parameter.
+
 /// `value` must be finite and strictly positive.
 pub(crate) fn positive(parameter: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(PivotError::OutOfRange {
-            parameter,
-            value,
-            valid: "finite and > 0",
-        })
-    }
+    check::positive(value).map_err(|e| PivotError::out_of_range(parameter, e))
 }
 
 /// `value` must be finite and not negative.
 pub(crate) fn non_negative(parameter: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(PivotError::OutOfRange {
-            parameter,
-            value,
-            valid: "finite and >= 0",
-        })
-    }
+    check::non_negative(value).map_err(|e| PivotError::out_of_range(parameter, e))
+}
+
+/// `value` must be finite.
+pub(crate) fn finite(parameter: &'static str, value: f64) -> Result<f64> {
+    check::finite(value).map_err(|e| PivotError::out_of_range(parameter, e))
+}
+
+/// `value` must be finite and in `[lo, hi]`, an end excluded where open (see
+/// `entrain_base::check::within`); `valid` names the range.
+pub(crate) fn within(
+    parameter: &'static str,
+    value: f64,
+    range: (f64, f64),
+    open: (bool, bool),
+    valid: &'static str,
+) -> Result<f64> {
+    check::within(value, range, open, valid).map_err(|e| PivotError::out_of_range(parameter, e))
 }
 
 /// A vector must be finite and non-zero; returns it normalised.
-pub(crate) fn direction(parameter: &'static str, v: glam::DVec3) -> Result<glam::DVec3> {
-    let length = v.length();
-    if length.is_finite() && length > 0.0 {
-        Ok(v / length)
-    } else {
-        Err(PivotError::BadVector {
-            parameter,
-            value: v.to_array(),
-            valid: "finite and non-zero",
-        })
-    }
+pub(crate) fn direction(parameter: &'static str, v: DVec3) -> Result<DVec3> {
+    check::direction(v).map_err(|e| PivotError::bad_vector(parameter, e))
 }
 
 /// A vector must be finite.
-pub(crate) fn finite_vec(parameter: &'static str, v: glam::DVec3) -> Result<glam::DVec3> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(PivotError::BadVector {
-            parameter,
-            value: v.to_array(),
-            valid: "finite in every component",
-        })
-    }
+pub(crate) fn finite_vec(parameter: &'static str, v: DVec3) -> Result<DVec3> {
+    check::finite_vec(v).map_err(|e| PivotError::bad_vector(parameter, e))
 }

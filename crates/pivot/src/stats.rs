@@ -1,7 +1,7 @@
 //! The statistics behind the confidence intervals of the electromagnet fits: ln Γ, the
 //! regularised incomplete beta function, and Student's t distribution and its quantiles.
 
-use crate::error::{PivotError, Result, positive};
+use crate::error::{PivotError, Result, positive, within};
 
 /// ln Γ(x) for x > 0 by the Lanczos approximation (g = 7, 9 terms; ~1e-15 relative).
 fn ln_gamma(x: f64) -> f64 {
@@ -77,13 +77,7 @@ fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
 pub fn regularized_incomplete_beta(a: f64, b: f64, x: f64) -> Result<f64> {
     positive("a", a)?;
     positive("b", b)?;
-    if !(0.0..=1.0).contains(&x) {
-        return Err(PivotError::OutOfRange {
-            parameter: "x",
-            value: x,
-            valid: "in [0, 1]",
-        });
-    }
+    within("x", x, (0.0, 1.0), (false, false), "in [0, 1]")?;
     if x == 0.0 || x == 1.0 {
         return Ok(x);
     }
@@ -119,13 +113,7 @@ pub fn student_t_cdf(t: f64, dof: f64) -> Result<f64> {
 /// relative.
 pub fn student_t_quantile(p: f64, dof: f64) -> Result<f64> {
     positive("degrees of freedom", dof)?;
-    if !(p > 0.0 && p < 1.0) {
-        return Err(PivotError::OutOfRange {
-            parameter: "p",
-            value: p,
-            valid: "in (0, 1)",
-        });
-    }
+    within("p", p, (0.0, 1.0), (true, true), "in (0, 1)")?;
     if p < 0.5 {
         return Ok(-student_t_quantile(1.0 - p, dof)?);
     }
