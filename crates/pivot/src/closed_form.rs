@@ -11,6 +11,8 @@
 //! bed (the general forms use the pivot's force and gravity components). Physics notes §2 explain
 //! the two conventions below.
 
+use entrain_base::search::{Bisection, bisect, grow_up};
+
 use crate::error::{PivotError, Result, positive};
 use crate::geometry::Pivot;
 
@@ -154,26 +156,27 @@ impl ClosedForm {
         let w = self.pivot.weight;
         let threshold = self.pivot.static_threshold() * w;
         // T(F) falls monotonically from ∞ just above the threshold to 0 as F → ∞.
-        let mut lo = threshold * (1.0 + 1e-12);
-        let mut hi = threshold.max(w) * 2.0;
-        while self.duration(hi, lambda)? > duration {
-            hi *= 2.0;
-            if hi > 1e12 * w {
+        let lo = threshold * (1.0 + 1e-12);
+        let first = threshold.max(w) * 2.0;
+        // Give up once a doubled upper end passes 10¹² W (the first one is always tried).
+        let limit = (1e12 * w).max(first);
+        let too_long = |f: f64| -> Result<bool> {
+            if f > limit {
                 return Err(PivotError::NoBracket {
                     what: "force",
                     lo,
-                    hi,
+                    hi: f,
                 });
             }
-        }
-        while hi / lo - 1.0 > 1e-13 {
-            let mid = (lo * hi).sqrt();
-            if self.duration(mid, lambda)? > duration {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
+            Ok(self.duration(f, lambda)? > duration)
+        };
+        // Only the upper end grows: the bisection starts from just above the threshold.
+        let (_, hi, _) =
+            grow_up(lo, first, 2.0, u32::MAX, too_long).map_err(PivotError::searching("force"))?;
+        // Equal steps in log F; the ratio falls below 1e-13 within about 50 halvings.
+        let (_, hi) = bisect(lo, hi, &Bisection::ratio(1e-13), |f| -> Result<bool> {
+            Ok(self.duration(f, lambda)? > duration)
+        })?;
         Ok(hi)
     }
 

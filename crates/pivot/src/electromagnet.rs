@@ -21,6 +21,8 @@
 //! # Ok::<(), entrain_pivot::PivotError>(())
 //! ```
 
+use entrain_base::search::brent_min;
+
 use crate::error::{PivotError, Result, finite, positive};
 use crate::exact::{End, Options, Outcome, simulate};
 use crate::forcing::Forcing;
@@ -287,91 +289,6 @@ pub fn predicted_positions(
         .into_iter()
         .map(|theta| position_at(pivot, theta))
         .collect())
-}
-
-/// Brent's minimiser (Brent 1973, ch. 5) of f on [a, b]: golden section with parabolic steps,
-/// to `rtol` relative in x. Returns (x, f(x)).
-fn brent_min(
-    mut f: impl FnMut(f64) -> Result<f64>,
-    mut a: f64,
-    mut b: f64,
-    rtol: f64,
-) -> Result<(f64, f64)> {
-    const GOLD: f64 = 0.381_966_011_250_105_1; // (3 − √5)/2
-    let mut x = a + GOLD * (b - a);
-    let (mut w, mut v) = (x, x);
-    let mut fx = f(x)?;
-    let (mut fw, mut fv) = (fx, fx);
-    let (mut d, mut e) = (0.0_f64, 0.0_f64);
-    for _ in 0..500 {
-        let m = 0.5 * (a + b);
-        let tol = rtol * x.abs() + 1e-300;
-        let t2 = 2.0 * tol;
-        if (x - m).abs() <= t2 - 0.5 * (b - a) {
-            break;
-        }
-        let mut golden = true;
-        if e.abs() > tol {
-            // Parabola through (v, w, x).
-            let r = (x - w) * (fx - fv);
-            let mut q = (x - v) * (fx - fw);
-            let mut p = (x - v) * q - (x - w) * r;
-            q = 2.0 * (q - r);
-            if q > 0.0 {
-                p = -p;
-            } else {
-                q = -q;
-            }
-            if p.abs() < (0.5 * q * e).abs() && p > q * (a - x) && p < q * (b - x) {
-                e = d;
-                d = p / q;
-                let u = x + d;
-                if u - a < t2 || b - u < t2 {
-                    d = tol.copysign(m - x);
-                }
-                golden = false;
-            }
-        }
-        if golden {
-            e = if x < m { b - x } else { a - x };
-            d = GOLD * e;
-        }
-        let u = if d.abs() >= tol {
-            x + d
-        } else {
-            x + tol.copysign(d)
-        };
-        let fu = f(u)?;
-        if fu <= fx {
-            if u < x {
-                b = x;
-            } else {
-                a = x;
-            }
-            v = w;
-            fv = fw;
-            w = x;
-            fw = fx;
-            x = u;
-            fx = fu;
-        } else {
-            if u < x {
-                a = u;
-            } else {
-                b = u;
-            }
-            if fu <= fw || w == x {
-                v = w;
-                fv = fw;
-                w = u;
-                fw = fu;
-            } else if fu <= fv || v == x || v == w {
-                v = u;
-                fv = fu;
-            }
-        }
-    }
-    Ok((x, fx))
 }
 
 /// Points of the coarse scan of [`fit_force`].

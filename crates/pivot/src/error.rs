@@ -1,6 +1,7 @@
 //! The one error type of the crate: what was wrong, where, and the valid range.
 
 use entrain_base::check::{self, BadVector, OutOfRange};
+use entrain_base::search::SearchError;
 use glam::DVec3;
 use thiserror::Error;
 
@@ -127,6 +128,15 @@ impl PivotError {
             parameter,
             value: e.value,
             valid: e.valid,
+        }
+    }
+
+    /// The error of a failed search for `what`: the function's own error as it was, a missing
+    /// bracket as [`PivotError::NoBracket`].
+    pub(crate) fn searching(what: &'static str) -> impl Fn(SearchError<PivotError>) -> Self {
+        move |e| match e {
+            SearchError::Eval(e) => e,
+            SearchError::NoBracket { lo, hi } => PivotError::NoBracket { what, lo, hi },
         }
     }
 }

@@ -2,6 +2,10 @@
 //! (m_mod R θ'' = F sin θ − W cos θ on a level bed with the force normal to the rolling axis),
 //! integrated for any forcing, with the thresholds found by bracketing root search.
 
+use std::convert::Infallible;
+
+use entrain_base::search::{Bisection, bisect, brent_root, golden_max, grow_up};
+
 use crate::error::{PivotError, Result, positive};
 use crate::forcing::{Forcing, Shape};
 use crate::geometry::Pivot;
@@ -243,38 +247,30 @@ fn hermite(h: f64, y0: (f64, f64), y1: (f64, f64), s: f64) -> f64 {
         + (s3 - s2) * h * y1.1
 }
 
-/// Cubic Hermite interpolation of θ over a step, solved for θ(s) = target by bisection.
+/// When θ reaches `target` within the step (t0, t0 + h) from y0 to y1: the Hermite cubic solved
+/// by 60 halvings of the step fraction (below the resolution of f64, whatever the step).
 fn hermite_crossing(t0: f64, h: f64, y0: (f64, f64), y1: (f64, f64), target: f64) -> f64 {
-    let at = |s: f64| hermite(h, y0, y1, s);
-    let (mut lo, mut hi) = (0.0, 1.0);
     let rising = y1.0 >= y0.0;
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if (at(mid) < target) == rising {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let before = |s: f64| Ok::<_, Infallible>((hermite(h, y0, y1, s) < target) == rising);
+    let Ok((lo, hi)) = bisect(0.0, 1.0, &Bisection::halvings(60), before);
     t0 + 0.5 * (lo + hi) * h
 }
 
-/// Largest θ of a step where θ' changes sign from + to −, by the Hermite cubic's stationary point.
+/// Largest θ of a step where θ' changes sign from + to −: the Hermite cubic's maximum by 80
+/// golden-section steps, never below either end.
 fn hermite_max(h: f64, y0: (f64, f64), y1: (f64, f64)) -> f64 {
     let at = |s: f64| hermite(h, y0, y1, s);
-    // Golden-section search on [0, 1] for the maximum of the cubic.
-    let (mut a, mut b) = (0.0_f64, 1.0_f64);
-    let g = 0.618_033_988_749_894_9;
-    for _ in 0..80 {
-        let c = b - g * (b - a);
-        let d = a + g * (b - a);
-        if at(c) > at(d) {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
+    let (a, b) = golden_max(at, 0.0, 1.0, 80);
     at(0.5 * (a + b)).max(y0.0).max(y1.0)
+}
+
+/// Where the potential takes all of `energy` below the crest (rad): the turning point of a grain
+/// still rising when the force stopped, exact where the steps would only interpolate it.
+fn turning_point(pivot: &Pivot, energy: f64) -> f64 {
+    let rule = Bisection::relative(4.0 * f64::EPSILON).at_most(200);
+    let below = |theta: f64| Ok::<_, Infallible>(pivot.potential(theta) < energy);
+    let Ok((lo, hi)) = bisect(pivot.theta0, pivot.theta_crest, &rule, below);
+    0.5 * (lo + hi)
 }
 
 /// Runs the exact model for a forcing from rest at θ0.
@@ -447,124 +443,12 @@ pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<O
         if !crossed && out.lambda < 1.0 {
             // Still rising when the force stopped: the turning point is where the potential takes
             // all the energy (exact, unlike the interpolated turn of the steps).
-            let (mut lo, mut hi) = (pivot.theta0, pivot.theta_crest);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if pivot.potential(mid) < out.energy_after_forcing {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-                if hi - lo <= 4.0 * f64::EPSILON * hi {
-                    break;
-                }
-            }
-            out.theta_max = 0.5 * (lo + hi);
+            out.theta_max = turning_point(pivot, out.energy_after_forcing);
         }
     } else {
         out.lambda = pivot.mobility_at(out.theta_max);
     }
     Ok(out)
-}
-
-/// Brent's root search on [a, b] with f(a) < 0 < f(b) (or the reverse), to `rtol` relative in x.
-pub(crate) fn brent(
-    mut f: impl FnMut(f64) -> Result<f64>,
-    mut a: f64,
-    mut b: f64,
-    rtol: f64,
-) -> Result<f64> {
-    let (mut fa, mut fb) = (f(a)?, f(b)?);
-    if fa == 0.0 {
-        return Ok(a);
-    }
-    if fb == 0.0 {
-        return Ok(b);
-    }
-    if fa.signum() == fb.signum() {
-        return Err(PivotError::NoBracket {
-            what: "root",
-            lo: a,
-            hi: b,
-        });
-    }
-    let (mut c, mut fc) = (a, fa);
-    let (mut d, mut e) = (b - a, b - a);
-    for _ in 0..200 {
-        if fb.signum() == fc.signum() {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * rtol * b.abs();
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            return Ok(b);
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            // Inverse quadratic interpolation, or secant when only two points differ.
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b)?;
-    }
-    Ok(b)
-}
-
-/// Doubles `hi` until g(hi) ≥ 0 (λ reached), moving `lo` up behind it; at most `max` doublings.
-fn grow_bracket(
-    g: &impl Fn(f64) -> Result<f64>,
-    mut lo: f64,
-    mut hi: f64,
-    what: &'static str,
-    max: u32,
-) -> Result<(f64, f64)> {
-    let mut grown = 0;
-    while g(hi)? < 0.0 {
-        lo = hi;
-        hi *= 2.0;
-        grown += 1;
-        if grown > max {
-            return Err(PivotError::NoBracket { what, lo, hi });
-        }
-    }
-    Ok((lo, hi))
 }
 
 /// The mobility a pulse of `shape`, amplitude F and duration T reaches (threshold-search options).
@@ -608,8 +492,11 @@ pub fn critical_duration(
     let hi = crate::closed_form::ClosedForm::new(*pivot)
         .duration(amplitude, lambda)
         .unwrap_or(pivot.free_fall_time());
-    let (mut lo, hi) = grow_bracket(&g, 0.0, hi, "duration", 60)?;
+    let (mut lo, hi, _) = grow_up(0.0, hi, 2.0, 60, |t| -> Result<bool> { Ok(g(t)? < 0.0) })
+        .map_err(PivotError::searching("duration"))?;
     if lo == 0.0 {
+        // Down from far below the upper end, which stays where it is: Brent then starts from the
+        // whole bracket, not from the last halving (as `grow_down` would leave it).
         lo = hi * 1e-6;
         while g(lo)? > 0.0 {
             lo *= 0.5;
@@ -622,7 +509,7 @@ pub fn critical_duration(
             }
         }
     }
-    brent(g, lo, hi, rtol)
+    brent_root(g, lo, hi, rtol).map_err(PivotError::searching("root"))
 }
 
 /// The smallest amplitude (N) for which a pulse of `shape` and duration T (s) reaches λ.
@@ -647,6 +534,9 @@ pub fn critical_force(
     let guess = crate::closed_form::ClosedForm::new(*pivot)
         .force(duration, lambda)
         .unwrap_or(2.0 * threshold);
-    let (lo_b, hi) = grow_bracket(&g, threshold, guess, "force", 80)?;
-    brent(g, lo_b, hi, rtol)
+    let (lo, hi, _) = grow_up(threshold, guess, 2.0, 80, |f| -> Result<bool> {
+        Ok(g(f)? < 0.0)
+    })
+    .map_err(PivotError::searching("force"))?;
+    brent_root(g, lo, hi, rtol).map_err(PivotError::searching("root"))
 }

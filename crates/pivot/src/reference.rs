@@ -7,6 +7,8 @@
 //! T = ∫_{θ0}^{θ_T} dθ/θ', θ_T solving W_F(θ_T) = λ V_crest. The 1/√(θ − θ0) singularity at the
 //! start is removed by θ = θ0 + (θ_T − θ0) s², and the integral taken by adaptive Gauss–Legendre.
 
+use entrain_base::search::{Bisection, bisect};
+
 use crate::error::{PivotError, Result, positive};
 use crate::geometry::Pivot;
 
@@ -136,20 +138,13 @@ pub fn rectangular_mobility(pivot: &Pivot, force: f64, duration: f64) -> Result<
     positive("duration", duration)?;
     let max = pivot.work(force, pivot.theta_landing) / pivot.climb_energy();
     // Just inside the path: at exactly λ_max rounding can put the release angle past the landing.
-    let (mut lo, mut hi) = (0.0, max * (1.0 - 1e-12));
+    let hi = max * (1.0 - 1e-12);
     if rectangular_duration(pivot, force, hi)? <= duration {
         return Ok(max);
     }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if rectangular_duration(pivot, force, mid)? < duration {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-12 * hi {
-            break;
-        }
-    }
+    let rule = Bisection::relative(1e-12).at_most(200);
+    let (lo, hi) = bisect(0.0, hi, &rule, |lambda| -> Result<bool> {
+        Ok(rectangular_duration(pivot, force, lambda)? < duration)
+    })?;
     Ok(0.5 * (lo + hi))
 }

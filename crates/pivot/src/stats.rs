@@ -1,6 +1,8 @@
 //! The statistics behind the confidence intervals of the electromagnet fits: ln Γ, the
 //! regularised incomplete beta function, and Student's t distribution and its quantiles.
 
+use entrain_base::search::{Bisection, bisect, grow_up};
+
 use crate::error::{PivotError, Result, positive, within};
 
 /// ln Γ(x) for x > 0 by the Lanczos approximation (g = 7, 9 terms; ~1e-15 relative).
@@ -117,28 +119,20 @@ pub fn student_t_quantile(p: f64, dof: f64) -> Result<f64> {
     if p < 0.5 {
         return Ok(-student_t_quantile(1.0 - p, dof)?);
     }
-    let mut hi = 1.0;
-    while student_t_cdf(hi, dof)? < p {
-        hi *= 2.0;
-        if hi > 1e300 {
+    let below = |t: f64| -> Result<bool> { Ok(student_t_cdf(t, dof)? < p) };
+    // Doubling from 1 until the CDF reaches p, giving up past 1e300; the bisection then starts
+    // from 0, where the CDF is ½ ≤ p.
+    let (_, hi, _) = grow_up(0.0, 1.0, 2.0, u32::MAX, |t| {
+        if t > 1e300 {
             return Err(PivotError::NoBracket {
                 what: "t quantile",
                 lo: 0.0,
-                hi,
+                hi: t,
             });
         }
-    }
-    let mut lo = 0.0;
-    for _ in 0..2000 {
-        let mid = 0.5 * (lo + hi);
-        if student_t_cdf(mid, dof)? < p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-12 * hi {
-            break;
-        }
-    }
+        below(t)
+    })
+    .map_err(PivotError::searching("t quantile"))?;
+    let (lo, hi) = bisect(0.0, hi, &Bisection::relative(1e-12), below)?;
     Ok(0.5 * (lo + hi))
 }
