@@ -2,13 +2,14 @@
 //! (m_mod R θ'' = F sin θ − W cos θ on a level bed with the force normal to the rolling axis),
 //! integrated for any forcing, with the thresholds found by bracketing root search.
 
-use std::convert::Infallible;
+mod step;
 
-use entrain_base::search::{Bisection, bisect, brent_root, golden_max, grow_up};
+use entrain_base::search::{Bisection, bisect, brent_root, grow_up};
 
 use crate::error::{PivotError, Result, positive};
 use crate::forcing::{Forcing, Shape};
 use crate::geometry::Pivot;
+use step::{Stepper, hermite_crossing, hermite_max};
 
 /// How the equation of motion is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,195 +128,64 @@ pub struct Outcome {
     pub trajectory: Vec<Sample>,
 }
 
-struct Model<'a> {
+/// One run's bookkeeping: the state, what has been seen so far, and the outcome being filled.
+struct Run<'a> {
     pivot: &'a Pivot,
     forcing: &'a Forcing,
-    inv_inertia: f64,
-    /// A time inside the current smooth piece of the forcing (steps never cross a breakpoint).
-    piece: f64,
+    options: &'a Options,
+    forcing_end: f64,
+    t: f64,
+    y: (f64, f64),
+    /// θ' when the forcing ended (or at landing during it), once it has: rising then means the
+    /// energy alone decides how high the grain gets.
+    rate_at_end: Option<f64>,
+    out: Outcome,
 }
 
-impl Model<'_> {
-    /// (θ', θ''), with the pocket holding the grain at θ0 while the net force pushes it back.
-    #[inline]
-    fn rhs(&self, t: f64, theta: f64, rate: f64) -> (f64, f64) {
-        let force = self.forcing.on_piece(t, self.piece);
-        let accel = self.pivot.tangential_force(force, theta) * self.inv_inertia;
-        if theta <= self.pivot.theta0 && rate <= 0.0 && accel <= 0.0 {
-            (0.0, 0.0)
-        } else {
-            (rate, accel)
+impl<'a> Run<'a> {
+    /// At rest at θ0 at t = 0.
+    fn new(pivot: &'a Pivot, forcing: &'a Forcing, options: &'a Options) -> Self {
+        Self {
+            pivot,
+            forcing,
+            options,
+            forcing_end: forcing.end(),
+            t: 0.0,
+            y: (pivot.theta0, 0.0),
+            rate_at_end: None,
+            out: Outcome {
+                lambda: 0.0,
+                theta_max: pivot.theta0,
+                crest_time: None,
+                landing_time: None,
+                energy_after_forcing: 0.0,
+                contact_lost_at: None,
+                slip_at: None,
+                end: End::TimeLimit,
+                end_time: 0.0,
+                steps: 0,
+                trajectory: Vec::new(),
+            },
         }
     }
 
-    fn rk4(&self, t: f64, y: (f64, f64), h: f64) -> (f64, f64) {
-        let k1 = self.rhs(t, y.0, y.1);
-        let k2 = self.rhs(t + 0.5 * h, y.0 + 0.5 * h * k1.0, y.1 + 0.5 * h * k1.1);
-        let k3 = self.rhs(t + 0.5 * h, y.0 + 0.5 * h * k2.0, y.1 + 0.5 * h * k2.1);
-        let k4 = self.rhs(t + h, y.0 + h * k3.0, y.1 + h * k3.1);
-        (
-            y.0 + h / 6.0 * (k1.0 + 2.0 * (k2.0 + k3.0) + k4.0),
-            y.1 + h / 6.0 * (k1.1 + 2.0 * (k2.1 + k3.1) + k4.1),
-        )
-    }
-
-    /// One Dormand–Prince 5(4) step (Dormand & Prince 1980): the 5th-order solution and the
-    /// difference to the embedded 4th-order one.
-    fn dopri(&self, t: f64, y: (f64, f64), h: f64) -> ((f64, f64), (f64, f64)) {
-        const C: [f64; 6] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
-        const A: [[f64; 6]; 6] = [
-            [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-            [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-            [
-                19372.0 / 6561.0,
-                -25360.0 / 2187.0,
-                64448.0 / 6561.0,
-                -212.0 / 729.0,
-                0.0,
-                0.0,
-            ],
-            [
-                9017.0 / 3168.0,
-                -355.0 / 33.0,
-                46732.0 / 5247.0,
-                49.0 / 176.0,
-                -5103.0 / 18656.0,
-                0.0,
-            ],
-            [
-                35.0 / 384.0,
-                0.0,
-                500.0 / 1113.0,
-                125.0 / 192.0,
-                -2187.0 / 6784.0,
-                11.0 / 84.0,
-            ],
-        ];
-        const B5: [f64; 7] = [
-            35.0 / 384.0,
-            0.0,
-            500.0 / 1113.0,
-            125.0 / 192.0,
-            -2187.0 / 6784.0,
-            11.0 / 84.0,
-            0.0,
-        ];
-        const B4: [f64; 7] = [
-            5179.0 / 57600.0,
-            0.0,
-            7571.0 / 16695.0,
-            393.0 / 640.0,
-            -92097.0 / 339200.0,
-            187.0 / 2100.0,
-            1.0 / 40.0,
-        ];
-        let mut k = [(0.0, 0.0); 7];
-        k[0] = self.rhs(t, y.0, y.1);
-        for s in 0..6 {
-            let (mut a, mut b) = (y.0, y.1);
-            for (j, kj) in k.iter().enumerate().take(s + 1) {
-                a += h * A[s][j] * kj.0;
-                b += h * A[s][j] * kj.1;
-            }
-            k[s + 1] = self.rhs(t + C[s] * h, a, b);
-        }
-        let (mut y5, mut e) = (y, (0.0, 0.0));
-        for s in 0..7 {
-            y5.0 += h * B5[s] * k[s].0;
-            y5.1 += h * B5[s] * k[s].1;
-            e.0 += h * (B5[s] - B4[s]) * k[s].0;
-            e.1 += h * (B5[s] - B4[s]) * k[s].1;
-        }
-        (y5, e)
-    }
-}
-
-/// The time scale √(m_mod R / (F + W)) of the motion under a force F (s).
-fn time_scale(pivot: &Pivot, force: f64) -> f64 {
-    (pivot.modified_mass * pivot.path_radius / (force.abs() + pivot.weight)).sqrt()
-}
-
-/// θ at the fraction s of a step of length h, by the cubic Hermite interpolant of (θ, θ') at
-/// its ends.
-#[inline]
-fn hermite(h: f64, y0: (f64, f64), y1: (f64, f64), s: f64) -> f64 {
-    let (s2, s3) = (s * s, s * s * s);
-    (2.0 * s3 - 3.0 * s2 + 1.0) * y0.0
-        + (s3 - 2.0 * s2 + s) * h * y0.1
-        + (-2.0 * s3 + 3.0 * s2) * y1.0
-        + (s3 - s2) * h * y1.1
-}
-
-/// When θ reaches `target` within the step (t0, t0 + h) from y0 to y1: the Hermite cubic solved
-/// by 60 halvings of the step fraction (below the resolution of f64, whatever the step).
-fn hermite_crossing(t0: f64, h: f64, y0: (f64, f64), y1: (f64, f64), target: f64) -> f64 {
-    let rising = y1.0 >= y0.0;
-    let before = |s: f64| Ok::<_, Infallible>((hermite(h, y0, y1, s) < target) == rising);
-    let Ok((lo, hi)) = bisect(0.0, 1.0, &Bisection::halvings(60), before);
-    t0 + 0.5 * (lo + hi) * h
-}
-
-/// Largest θ of a step where θ' changes sign from + to −: the Hermite cubic's maximum by 80
-/// golden-section steps, never below either end.
-fn hermite_max(h: f64, y0: (f64, f64), y1: (f64, f64)) -> f64 {
-    let at = |s: f64| hermite(h, y0, y1, s);
-    let (a, b) = golden_max(at, 0.0, 1.0, 80);
-    at(0.5 * (a + b)).max(y0.0).max(y1.0)
-}
-
-/// Where the potential takes all of `energy` below the crest (rad): the turning point of a grain
-/// still rising when the force stopped, exact where the steps would only interpolate it.
-fn turning_point(pivot: &Pivot, energy: f64) -> f64 {
-    let rule = Bisection::relative(4.0 * f64::EPSILON).at_most(200);
-    let below = |theta: f64| Ok::<_, Infallible>(pivot.potential(theta) < energy);
-    let Ok((lo, hi)) = bisect(pivot.theta0, pivot.theta_crest, &rule, below);
-    0.5 * (lo + hi)
-}
-
-/// Runs the exact model for a forcing from rest at θ0.
-pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<Outcome> {
-    let mut model = Model {
-        pivot,
-        forcing,
-        inv_inertia: 1.0 / (pivot.modified_mass * pivot.path_radius),
-        piece: 0.0,
-    };
-    let climb = pivot.climb_energy();
-    let scale = time_scale(pivot, forcing.peak());
-    let forcing_end = forcing.end();
-    let limit = forcing_end + options.time_limit.unwrap_or(100.0 * pivot.free_fall_time());
-    let (h_nominal, rtol, atol) = match options.integrator {
-        Integrator::Rk4 { steps_per_scale } => (
-            scale / positive("steps_per_scale", steps_per_scale)?,
-            0.0,
-            0.0,
-        ),
-        Integrator::Dopri5 { rtol, atol } => (
-            scale * 0.05,
-            positive("rtol", rtol)?,
-            positive("atol", atol)?,
-        ),
-    };
-    let adaptive = matches!(options.integrator, Integrator::Dopri5 { .. });
-    let energy = |y: (f64, f64)| {
+    /// Kinetic plus potential energy above rest at (θ, θ') (J).
+    fn energy(&self, y: (f64, f64)) -> f64 {
+        let pivot = self.pivot;
         0.5 * pivot.modified_mass * (pivot.path_radius * y.1).powi(2) + pivot.potential(y.0)
-    };
-    let mut out = Outcome {
-        lambda: 0.0,
-        theta_max: pivot.theta0,
-        crest_time: None,
-        landing_time: None,
-        energy_after_forcing: 0.0,
-        contact_lost_at: None,
-        slip_at: None,
-        end: End::TimeLimit,
-        end_time: 0.0,
-        steps: 0,
-        trajectory: Vec::new(),
-    };
-    let record = |out: &mut Outcome, t: f64, y: (f64, f64)| {
-        let force = forcing.at(t);
+    }
+
+    /// Keeps the energy and θ' of `y` as those of the end of the forcing.
+    fn take_energy(&mut self, y: (f64, f64)) {
+        self.out.energy_after_forcing = self.energy(y);
+        self.rate_at_end = Some(y.1);
+    }
+
+    /// Checks the rolling assumptions at the current state, and records it if asked.
+    fn record(&mut self) {
+        let (pivot, options, out) = (self.pivot, self.options, &mut self.out);
+        let (t, y) = (self.t, self.y);
+        let force = self.forcing.at(t);
         if out.contact_lost_at.is_none() && pivot.radial_support(force, y.0, y.1) < 0.0 {
             out.contact_lost_at = Some(t);
         }
@@ -336,7 +206,108 @@ pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<O
                 force,
             });
         }
-    };
+    }
+
+    /// The highest point and the crest crossing within the step of length h from y0 to y1.
+    fn watch_heights(&mut self, h: f64, y0: (f64, f64), y1: (f64, f64)) {
+        let (pivot, out) = (self.pivot, &mut self.out);
+        if y1.0 > out.theta_max {
+            out.theta_max = y1.0;
+        }
+        if y0.1 > 0.0 && y1.1 <= 0.0 {
+            out.theta_max = out.theta_max.max(hermite_max(h, y0, y1));
+        }
+        if out.crest_time.is_none() && y0.0 < pivot.theta_crest && y1.0 >= pivot.theta_crest {
+            out.crest_time = Some(hermite_crossing(self.t, h, y0, y1, pivot.theta_crest));
+        }
+    }
+
+    /// Takes an accepted step of length h to `y_new`; returns how the run ends, if it ends here.
+    fn advance(&mut self, h: f64, y_new: (f64, f64)) -> Result<Option<End>> {
+        let pivot = self.pivot;
+        let y0 = self.y;
+        let y1 = if y_new.0 <= pivot.theta0 && y_new.1 < 0.0 {
+            // Back in the pocket: the supports stop it (the seating impact is taken as perfectly
+            // inelastic; Table 1's contact returns 16 % of the speed), so a later pulse starts
+            // again from rest.
+            (pivot.theta0, 0.0)
+        } else {
+            y_new
+        };
+        if !(y1.0.is_finite() && y1.1.is_finite()) {
+            return Err(PivotError::BadInput {
+                what: "the rolling equation produced a non-finite state (force record too large?)",
+            });
+        }
+        self.out.steps += 1;
+        self.watch_heights(h, y0, y1);
+        let landed = y1.0 >= pivot.theta_landing;
+        if landed {
+            let tl = hermite_crossing(self.t, h, y0, y1, pivot.theta_landing);
+            self.out.landing_time = Some(tl);
+            if self.rate_at_end.is_none() {
+                self.take_energy(y1);
+            }
+        }
+        self.t += h;
+        self.y = y1;
+        self.record();
+        if landed {
+            return Ok(Some(End::Landed));
+        }
+        if self.rate_at_end.is_none() && self.t >= self.forcing_end {
+            self.take_energy(y1);
+            if self.options.stop_after_forcing {
+                return Ok(Some(End::ForcingEnded));
+            }
+        }
+        if self.t >= self.forcing_end && y1.0 <= pivot.theta0 && y1.1 <= 0.0 {
+            return Ok(Some(End::Returned));
+        }
+        Ok(None)
+    }
+
+    /// The outcome, with λ from the height reached or from the energy left.
+    fn finish(mut self) -> Outcome {
+        self.out.end_time = self.t;
+        let rate_at_end = match self.rate_at_end {
+            Some(rate) => rate,
+            None => {
+                self.out.energy_after_forcing = self.energy(self.y);
+                self.y.1
+            }
+        };
+        let (pivot, out) = (self.pivot, &mut self.out);
+        // Over the crest, or still rising when the forcing ended: the energy left decides (λ > 1
+        // is energetic entrainment), exactly, with no interpolation of the turning point.
+        // Otherwise the largest height reached while the force still acted.
+        let crossed = out.crest_time.is_some() || out.landing_time.is_some();
+        if crossed || rate_at_end > 0.0 {
+            out.lambda = out.energy_after_forcing / pivot.climb_energy();
+            if !crossed && out.lambda < 1.0 {
+                out.theta_max = turning_point(pivot, out.energy_after_forcing);
+            }
+        } else {
+            out.lambda = pivot.mobility_at(out.theta_max);
+        }
+        self.out
+    }
+}
+
+/// Where the potential takes all of `energy` below the crest (rad): the turning point of a grain
+/// still rising when the force stopped, exact where the steps would only interpolate it.
+fn turning_point(pivot: &Pivot, energy: f64) -> f64 {
+    let rule = Bisection::relative(4.0 * f64::EPSILON).at_most(200);
+    let below = |theta: f64| Ok::<_, std::convert::Infallible>(pivot.potential(theta) < energy);
+    let Ok((lo, hi)) = bisect(pivot.theta0, pivot.theta_crest, &rule, below);
+    0.5 * (lo + hi)
+}
+
+/// Runs the exact model for a forcing from rest at θ0.
+pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<Outcome> {
+    let limit = forcing.end() + options.time_limit.unwrap_or(100.0 * pivot.free_fall_time());
+    let mut stepper = Stepper::new(pivot, forcing, options.integrator)?;
+    let mut run = Run::new(pivot, forcing, options);
     // Segments between breakpoints of the forcing, then free motion after it.
     let mut stops: Vec<f64> = forcing
         .breakpoints()
@@ -344,111 +315,20 @@ pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<O
         .filter(|&b| b > 0.0)
         .collect();
     stops.push(limit);
-    let mut y = (pivot.theta0, 0.0);
-    let mut t = 0.0;
-    let mut h = h_nominal;
-    let mut energy_taken = false;
-    // θ' when the forcing ended (or at landing during it): rising then means the energy alone
-    // decides how high the grain gets.
-    let mut rate_at_end = 0.0;
-    record(&mut out, t, y);
+    run.record();
     'segments: for &stop in &stops {
-        model.piece = 0.5 * (t + stop);
-        while t < stop {
-            let step = h.min(stop - t);
-            let (y_new, accepted) = if adaptive {
-                let (y5, e) = model.dopri(t, y, step);
-                let sc0 = atol + rtol * y.0.abs().max(y5.0.abs());
-                let sc1 = atol / scale + rtol * y.1.abs().max(y5.1.abs());
-                let err = (e.0 / sc0).abs().max((e.1 / sc1).abs());
-                let factor = if err == 0.0 {
-                    5.0
-                } else {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-                };
-                h = step * factor;
-                (y5, err <= 1.0)
-            } else {
-                (model.rk4(t, y, step), true)
-            };
-            if !accepted {
+        stepper.enter_piece(0.5 * (run.t + stop));
+        while run.t < stop {
+            let (h, Some(y_new)) = stepper.step(run.t, run.y, stop) else {
                 continue;
-            }
-            let mut y_new = y_new;
-            if y_new.0 <= pivot.theta0 && y_new.1 < 0.0 {
-                // Back in the pocket: the supports stop it (the seating impact is taken as
-                // perfectly inelastic; Table 1's contact returns 16 % of the speed), so a later
-                // pulse starts again from rest.
-                y_new = (pivot.theta0, 0.0);
-            }
-            if !(y_new.0.is_finite() && y_new.1.is_finite()) {
-                return Err(PivotError::BadInput {
-                    what: "the rolling equation produced a non-finite state (force record too large?)",
-                });
-            }
-            let t_new = t + step;
-            out.steps += 1;
-            if y_new.0 > out.theta_max {
-                out.theta_max = y_new.0;
-            }
-            if y.1 > 0.0 && y_new.1 <= 0.0 {
-                out.theta_max = out.theta_max.max(hermite_max(step, y, y_new));
-            }
-            if out.crest_time.is_none() && y.0 < pivot.theta_crest && y_new.0 >= pivot.theta_crest {
-                out.crest_time = Some(hermite_crossing(t, step, y, y_new, pivot.theta_crest));
-            }
-            if y_new.0 >= pivot.theta_landing {
-                let tl = hermite_crossing(t, step, y, y_new, pivot.theta_landing);
-                out.landing_time = Some(tl);
-                if !energy_taken {
-                    out.energy_after_forcing = energy(y_new);
-                    rate_at_end = y_new.1;
-                    energy_taken = true;
-                }
-                t = t_new;
-                y = y_new;
-                record(&mut out, t, y);
-                out.end = End::Landed;
-                break 'segments;
-            }
-            t = t_new;
-            y = y_new;
-            record(&mut out, t, y);
-            if !energy_taken && t >= forcing_end {
-                out.energy_after_forcing = energy(y);
-                rate_at_end = y.1;
-                energy_taken = true;
-                if options.stop_after_forcing {
-                    out.end = End::ForcingEnded;
-                    break 'segments;
-                }
-            }
-            if t >= forcing_end && y.0 <= pivot.theta0 && y.1 <= 0.0 {
-                out.end = End::Returned;
+            };
+            if let Some(end) = run.advance(h, y_new)? {
+                run.out.end = end;
                 break 'segments;
             }
         }
     }
-    out.end_time = t;
-    if !energy_taken {
-        out.energy_after_forcing = energy(y);
-        rate_at_end = y.1;
-    }
-    // Over the crest, or still rising when the forcing ended: the energy left decides (λ > 1 is
-    // energetic entrainment), exactly, with no interpolation of the turning point. Otherwise the
-    // largest height reached while the force still acted.
-    let crossed = out.crest_time.is_some() || out.landing_time.is_some();
-    if crossed || rate_at_end > 0.0 {
-        out.lambda = out.energy_after_forcing / climb;
-        if !crossed && out.lambda < 1.0 {
-            // Still rising when the force stopped: the turning point is where the potential takes
-            // all the energy (exact, unlike the interpolated turn of the steps).
-            out.theta_max = turning_point(pivot, out.energy_after_forcing);
-        }
-    } else {
-        out.lambda = pivot.mobility_at(out.theta_max);
-    }
-    Ok(out)
+    Ok(run.finish())
 }
 
 /// The mobility a pulse of `shape`, amplitude F and duration T reaches (threshold-search options).
