@@ -10,6 +10,8 @@
 //! after which event the grain actually crossed the crest. [`TurbulentRecord`] makes seeded
 //! synthetic records to try it on.
 
+use entrain_base::random::{Spare, SplitMix64, Stream};
+
 use crate::closed_form::{ClosedForm, Conventions};
 use crate::error::{PivotError, Result, non_negative, positive};
 use crate::exact::{Options, Outcome, critical_force, simulate};
@@ -274,30 +276,11 @@ pub fn compare(
     })
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014): a small, fast, seedable generator of 64-bit words.
-#[derive(Debug, Clone)]
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in the open interval (0, 1): 53 random bits, offset by half a unit.
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
-    }
-}
-
 /// Standard normal deviates by the Box–Muller transform, two per pair of uniforms.
 #[derive(Debug, Clone)]
 pub struct Normal {
     rng: SplitMix64,
-    spare: Option<f64>,
+    spare: Spare,
 }
 
 impl Normal {
@@ -305,20 +288,16 @@ impl Normal {
     pub fn new(seed: u64) -> Self {
         Self {
             rng: SplitMix64(seed),
-            spare: None,
+            spare: Spare::default(),
         }
     }
 
     /// The next standard normal deviate.
     pub fn sample(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let (u1, u2) = (self.rng.uniform(), self.rng.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        // Both uniforms from the open interval: the records and virtual experiments seeded so
+        // far were made with this stream.
+        let rng = &mut self.rng;
+        self.spare.next(|| (rng.uniform_open(), rng.uniform_open()))
     }
 }
 
