@@ -21,11 +21,15 @@
 //! # Ok::<(), entrain_pivot::PivotError>(())
 //! ```
 
-use crate::error::{PivotError, Result, positive};
+use entrain_base::search::brent_min;
+
+use crate::error::{PivotError, Result, finite, positive};
 use crate::exact::{End, Options, Outcome, simulate};
 use crate::forcing::Forcing;
 use crate::geometry::Pivot;
 use crate::reference::rectangular_mobility;
+// Reachable from here too, beside the fits whose intervals they give.
+pub use crate::stats::{regularized_incomplete_beta, student_t_cdf, student_t_quantile};
 
 /// The electromagnet's force law F_e = c V² (paper §3.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,13 +81,7 @@ impl Grid {
             });
         }
         for &v in &self.voltages {
-            if !v.is_finite() {
-                return Err(PivotError::OutOfRange {
-                    parameter: "voltage",
-                    value: v,
-                    valid: "finite",
-                });
-            }
+            finite("voltage", v)?;
         }
         for &t in &self.durations {
             positive("duration", t)?;
@@ -293,91 +291,6 @@ pub fn predicted_positions(
         .collect())
 }
 
-/// Brent's minimiser (Brent 1973, ch. 5) of f on [a, b]: golden section with parabolic steps,
-/// to `rtol` relative in x. Returns (x, f(x)).
-fn brent_min(
-    mut f: impl FnMut(f64) -> Result<f64>,
-    mut a: f64,
-    mut b: f64,
-    rtol: f64,
-) -> Result<(f64, f64)> {
-    const GOLD: f64 = 0.381_966_011_250_105_1; // (3 − √5)/2
-    let mut x = a + GOLD * (b - a);
-    let (mut w, mut v) = (x, x);
-    let mut fx = f(x)?;
-    let (mut fw, mut fv) = (fx, fx);
-    let (mut d, mut e) = (0.0_f64, 0.0_f64);
-    for _ in 0..500 {
-        let m = 0.5 * (a + b);
-        let tol = rtol * x.abs() + 1e-300;
-        let t2 = 2.0 * tol;
-        if (x - m).abs() <= t2 - 0.5 * (b - a) {
-            break;
-        }
-        let mut golden = true;
-        if e.abs() > tol {
-            // Parabola through (v, w, x).
-            let r = (x - w) * (fx - fv);
-            let mut q = (x - v) * (fx - fw);
-            let mut p = (x - v) * q - (x - w) * r;
-            q = 2.0 * (q - r);
-            if q > 0.0 {
-                p = -p;
-            } else {
-                q = -q;
-            }
-            if p.abs() < (0.5 * q * e).abs() && p > q * (a - x) && p < q * (b - x) {
-                e = d;
-                d = p / q;
-                let u = x + d;
-                if u - a < t2 || b - u < t2 {
-                    d = tol.copysign(m - x);
-                }
-                golden = false;
-            }
-        }
-        if golden {
-            e = if x < m { b - x } else { a - x };
-            d = GOLD * e;
-        }
-        let u = if d.abs() >= tol {
-            x + d
-        } else {
-            x + tol.copysign(d)
-        };
-        let fu = f(u)?;
-        if fu <= fx {
-            if u < x {
-                b = x;
-            } else {
-                a = x;
-            }
-            v = w;
-            fv = fw;
-            w = x;
-            fw = fx;
-            x = u;
-            fx = fu;
-        } else {
-            if u < x {
-                a = u;
-            } else {
-                b = u;
-            }
-            if fu <= fw || w == x {
-                v = w;
-                fv = fw;
-                w = u;
-                fw = fu;
-            } else if fu <= fv || v == x || v == w {
-                v = u;
-                fv = fu;
-            }
-        }
-    }
-    Ok((x, fx))
-}
-
 /// Points of the coarse scan of [`fit_force`].
 const SCAN_POINTS: usize = 80;
 /// Smallest excess over the static threshold scanned, F/F_s − 1.
@@ -527,156 +440,4 @@ pub fn fit_constant_relative(pairs: &[(f64, f64)]) -> Result<ConstantFit> {
         ci95: (c - t * se, c + t * se),
         n,
     })
-}
-
-/// ln Γ(x) for x > 0 by the Lanczos approximation (g = 7, 9 terms; ~1e-15 relative).
-fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const COEF: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection: Γ(x) Γ(1 − x) = π / sin(πx).
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut sum = COEF[0];
-    for (i, &c) in COEF.iter().enumerate().skip(1) {
-        sum += c / (x + i as f64);
-    }
-    let t = x + G + 0.5;
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
-}
-
-/// The continued fraction of the incomplete beta function by the modified Lentz method
-/// (Numerical Recipes §6.4), converging fast for x < (a + 1)/(a + b + 2).
-fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
-    let mut c = 1.0;
-    let mut d = 1.0 - qab * x / qap;
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
-    let mut h = d;
-    // One modified-Lentz update of (c, d) for a partial numerator aa; returns the factor for h.
-    let lentz = |aa: f64, c: &mut f64, d: &mut f64| {
-        *d = 1.0 + aa * *d;
-        if d.abs() < TINY {
-            *d = TINY;
-        }
-        *c = 1.0 + aa / *c;
-        if c.abs() < TINY {
-            *c = TINY;
-        }
-        *d = 1.0 / *d;
-        *d * *c
-    };
-    for m in 1..=1000 {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        h *= lentz(m * (b - m) * x / ((qam + m2) * (a + m2)), &mut c, &mut d);
-        let delta = lentz(
-            -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2)),
-            &mut c,
-            &mut d,
-        );
-        h *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    h
-}
-
-/// The regularised incomplete beta function I_x(a, b) for a, b > 0 and x in [0, 1].
-pub fn regularized_incomplete_beta(a: f64, b: f64, x: f64) -> Result<f64> {
-    positive("a", a)?;
-    positive("b", b)?;
-    if !(0.0..=1.0).contains(&x) {
-        return Err(PivotError::OutOfRange {
-            parameter: "x",
-            value: x,
-            valid: "in [0, 1]",
-        });
-    }
-    if x == 0.0 || x == 1.0 {
-        return Ok(x);
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (-x).ln_1p();
-    let front = ln_front.exp();
-    // Use the fraction where it converges quickly, the symmetry I_x(a,b) = 1 − I_{1−x}(b,a) else.
-    Ok(if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_continued_fraction(a, b, x) / a
-    } else {
-        1.0 - front * beta_continued_fraction(b, a, 1.0 - x) / b
-    })
-}
-
-/// The cumulative distribution of Student's t with ν > 0 degrees of freedom at t:
-/// 1 − ½ I_{ν/(ν+t²)}(ν/2, ½) for t ≥ 0, symmetric for t < 0.
-pub fn student_t_cdf(t: f64, dof: f64) -> Result<f64> {
-    positive("degrees of freedom", dof)?;
-    if t.is_nan() {
-        return Err(PivotError::OutOfRange {
-            parameter: "t",
-            value: t,
-            valid: "not NaN",
-        });
-    }
-    if t.is_infinite() {
-        return Ok(if t > 0.0 { 1.0 } else { 0.0 });
-    }
-    let tail = 0.5 * regularized_incomplete_beta(0.5 * dof, 0.5, dof / (dof + t * t))?;
-    Ok(if t >= 0.0 { 1.0 - tail } else { tail })
-}
-
-/// The quantile t_{p, ν} of Student's t (p in (0, 1), ν > 0), by bisection on the CDF to 1e-12
-/// relative.
-pub fn student_t_quantile(p: f64, dof: f64) -> Result<f64> {
-    positive("degrees of freedom", dof)?;
-    if !(p > 0.0 && p < 1.0) {
-        return Err(PivotError::OutOfRange {
-            parameter: "p",
-            value: p,
-            valid: "in (0, 1)",
-        });
-    }
-    if p < 0.5 {
-        return Ok(-student_t_quantile(1.0 - p, dof)?);
-    }
-    let mut hi = 1.0;
-    while student_t_cdf(hi, dof)? < p {
-        hi *= 2.0;
-        if hi > 1e300 {
-            return Err(PivotError::NoBracket {
-                what: "t quantile",
-                lo: 0.0,
-                hi,
-            });
-        }
-    }
-    let mut lo = 0.0;
-    for _ in 0..2000 {
-        let mid = 0.5 * (lo + hi);
-        if student_t_cdf(mid, dof)? < p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-12 * hi {
-            break;
-        }
-    }
-    Ok(0.5 * (lo + hi))
 }
