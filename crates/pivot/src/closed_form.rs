@@ -13,7 +13,7 @@
 
 use entrain_base::search::{Bisection, bisect, grow_up};
 
-use crate::error::{PivotError, Result, positive};
+use crate::error::{PivotError, Result, non_negative, positive};
 use crate::geometry::Pivot;
 
 /// Which arm sets the time scale of Eq. 5.
@@ -178,6 +178,22 @@ impl ClosedForm {
             Ok(self.duration(f, lambda)? > duration)
         })?;
         Ok(hi)
+    }
+
+    /// The mobility λ a rectangular pulse of force F (N) and duration T (s) reaches by Eq. 5,
+    /// solved for λ: λ = (ΣF_θ sinh(T/τ))² / (2 W ρ_θ (−ΣF_ξ)), τ = √(L_arm m_mod/(−ΣF_ξ)).
+    /// 0 at or below the static threshold (the grain does not move).
+    pub fn mobility(&self, force: f64, duration: f64) -> Result<f64> {
+        let force = non_negative("force", force)?;
+        let duration = non_negative("duration", duration)?;
+        let drive = self.sum_f_theta(force);
+        if drive <= 0.0 {
+            return Ok(0.0);
+        }
+        let stiff = self.minus_sum_f_xi(force);
+        let time_scale = (self.lever_arm() * self.pivot.modified_mass / stiff).sqrt();
+        let s = drive * (duration / time_scale).sinh();
+        Ok(s * s / (2.0 * self.pivot.weight * self.rho_theta() * stiff))
     }
 
     /// Impulse I = F T (N s) of the critical rectangular pulse of force F for λ.

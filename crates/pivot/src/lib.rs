@@ -1,10 +1,16 @@
-//! The rolling-pivot model of grain entrainment (Valyrakis, Diplas & Dancey; paper in
-//! `shared/paper/`), the exact reference the DEM is judged against.
+//! The rolling-pivot model of grain entrainment (M. Valyrakis, P. Diplas, C. L. Dancey, "On the
+//! impulse criterion for entrainment of coarse grains in air"), the exact reference the DEM is
+//! judged against.
 //!
 //! - [`geometry`]: from sphere centres and radii to the rolling motion out of a pocket (θ0, R, L,
 //!   m_mod, the climb, the static threshold), for any radii, positions, flow direction and slope.
 //! - [`closed_form`]: the paper's Eqs. 2–6 for every mobility λ, with named conventions.
 //! - [`exact`]: the rolling equation integrated for any forcing; thresholds to 1e-9.
+//! - [`reference`]: the rectangular pulse's thresholds by quadrature, an independent check.
+//! - [`forcing`]: pulses of standard shapes and tabulated force records.
+//! - [`impulse`]: impulse events of a force record (paper Eq. 1) and a seeded synthetic record.
+//! - [`electromagnet`]: the electromagnet experiment's forward model and its fits (paper §3).
+//! - [`stats`]: the Student-t distribution behind the fits' confidence intervals.
 //!
 //! ```
 //! use entrain_pivot::{ClosedForm, Pivot, Pocket, Setting};

@@ -342,3 +342,22 @@ fn friction_demand_at_rest_matches_the_hand_formula() {
     }
     assert!((lo - 4.88).abs() < 0.01, "onset F/W = {lo}");
 }
+
+/// Eq. 5 solved for λ inverts Eq. 5: the mobility of the critical pulse (F, T(F, λ)) is λ, to
+/// 1e-12 (a few roundings of asinh/sinh), for λ below, at and above 1; below the static
+/// threshold the grain does not move.
+#[test]
+fn the_closed_form_mobility_inverts_eq5() {
+    let p = paper();
+    let closed = ClosedForm::new(p);
+    for fw in [0.5, 1.0, 3.0, 20.0] {
+        for lambda in [0.27, 1.0, 3.7] {
+            let f = fw * p.weight;
+            let t = closed.duration(f, lambda).unwrap();
+            let back = closed.mobility(f, t).unwrap();
+            assert!(rel(back, lambda) < 1e-12, "F/W {fw} λ {lambda}: {back}");
+        }
+    }
+    assert_eq!(closed.mobility(0.2 * p.weight, 1.0).unwrap(), 0.0);
+    assert!(closed.mobility(-1.0, 1.0).is_err());
+}

@@ -136,19 +136,9 @@ impl Response for Closed {
         Engine::ClosedForm
     }
 
-    /// Eq. 5 solved for λ: λ = (ΣF_θ sinh(T/τ))² / (2 W ρ_θ (−ΣF_ξ)), τ = √(L_arm m_mod/(−ΣF_ξ)).
     fn respond(&self, pulse: &Pulse, _decide: Option<&Level>) -> Result<Answer, RunnerError> {
         Self::rectangular(pulse.shape)?;
-        let c = &self.closed;
-        let drive = c.sum_f_theta(pulse.force);
-        let stiff = c.minus_sum_f_xi(pulse.force);
-        let lambda = if drive <= 0.0 {
-            0.0
-        } else {
-            let tau = (c.lever_arm() * c.pivot.modified_mass / stiff).sqrt();
-            let s = drive * (pulse.duration / tau).sinh();
-            s * s / (2.0 * c.pivot.weight * c.rho_theta() * stiff)
-        };
+        let lambda = self.closed.mobility(pulse.force, pulse.duration)?;
         Ok(Answer {
             lambda,
             crossed: lambda >= 1.0,

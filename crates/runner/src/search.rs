@@ -93,3 +93,71 @@ fn unconverged(value: f64, runs: u64) -> Result<Threshold, RunnerError> {
         converged: false,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::level::{Answer, Engine};
+    use crate::response::Closed;
+    use crate::units::Pulse;
+
+    /// A model that hides its solver, so the search must bisect its answers.
+    struct Blind<'a>(&'a dyn Response);
+
+    impl Response for Blind<'_> {
+        fn engine(&self) -> Engine {
+            self.0.engine()
+        }
+        fn respond(&self, pulse: &Pulse, decide: Option<&Level>) -> Result<Answer, RunnerError> {
+            self.0.respond(pulse, decide)
+        }
+    }
+
+    fn paper() -> entrain_pivot::Pivot {
+        let pocket = entrain_pivot::Pocket::tetrahedral(0.008, 0.008).unwrap();
+        let setting = entrain_pivot::Setting::horizontal(0.0, 7850.0).unwrap();
+        entrain_pivot::Pivot::from_pocket(&pocket, &setting).unwrap()
+    }
+
+    /// The search bisecting a model's answers lands within its tolerance of the model's own
+    /// solver, by duration and by force, from a guess 30 % off either way (so the bracket must
+    /// grow both ways); the solver itself takes one run.
+    #[test]
+    fn bisection_on_answers_agrees_with_the_model_solver() {
+        let pivot = paper();
+        let closed = Closed::new(&pivot);
+        let shape = Shape::Rectangular;
+        let tol = 1e-6;
+        for (level, given) in [
+            (Level::Lambda(0.27), Given::Force(2.0 * pivot.weight)),
+            (Level::Crest, Given::Force(0.6 * pivot.weight)),
+            (Level::Lambda(3.7), Given::Duration(0.01)),
+        ] {
+            let direct = threshold(&closed, shape, &level, given, f64::NAN, tol).unwrap();
+            assert_eq!((direct.runs, direct.converged), (1, true));
+            for off in [0.7, 1.3] {
+                let searched = threshold(
+                    &Blind(&closed),
+                    shape,
+                    &level,
+                    given,
+                    off * direct.value,
+                    tol,
+                )
+                .unwrap();
+                assert!(searched.converged && searched.runs > 5);
+                let gap = searched.value / direct.value - 1.0;
+                assert!(gap.abs() < tol, "{level:?} {given:?} off {off}: {gap:e}");
+            }
+        }
+    }
+
+    /// A response that never reaches gives up after the widening limit, not converged.
+    #[test]
+    fn an_unreachable_level_is_reported_unconverged() {
+        let t = bracket_and_bisect(1.0, 1e-3, |_| Ok(false)).unwrap();
+        // One test of the lower end, 41 of the upper one as it widens.
+        assert!(!t.converged && t.runs == 42, "{t:?}");
+        assert!((t.value / (1.05 * 1.5f64.powi(41)) - 1.0).abs() < 1e-12);
+    }
+}
