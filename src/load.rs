@@ -39,11 +39,11 @@ pub enum LoadError {
 
 /// Parses and validates a law specification; `file` names the source in messages.
 pub fn law_from_str(text: &str, file: &str) -> Result<LawSpec, LoadError> {
-    let spec: LawSpec = ron::from_str(text).map_err(|e| LoadError::Syntax {
+    let spec: LawSpec = entrain_base::ron::parse(text).map_err(|e| LoadError::Syntax {
         file: file.to_owned(),
-        line: e.span.start.line,
-        column: e.span.start.col,
-        message: e.code.to_string(),
+        line: e.line,
+        column: e.column,
+        message: e.message,
     })?;
     spec.validate().map_err(|source| LoadError::Invalid {
         file: file.to_owned(),

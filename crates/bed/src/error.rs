@@ -2,6 +2,7 @@
 
 use std::fmt;
 
+use entrain_base::check;
 use thiserror::Error;
 
 /// Which sphere of a bed: fixed or mobile, its index in that array, and the piece it came from.
@@ -329,68 +330,43 @@ impl BedError {
 /// Result alias of this crate.
 pub type Result<T, E = BedError> = std::result::Result<T, E>;
 
+fn out_of_range(field: String, e: check::OutOfRange) -> BedError {
+    BedError::OutOfRange {
+        field,
+        value: e.value,
+        valid: e.valid.into(),
+    }
+}
+
+fn bad_vector(field: String, e: check::BadVector) -> BedError {
+    BedError::BadVector {
+        field,
+        value: e.value,
+        valid: e.valid,
+    }
+}
+
 /// `value` must be finite and > 0.
 pub(crate) fn positive(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(BedError::OutOfRange {
-            field: field(),
-            value,
-            valid: "finite and > 0".into(),
-        })
-    }
+    check::positive(value).map_err(|e| out_of_range(field(), e))
 }
 
 /// `value` must be finite and >= 0.
 pub(crate) fn non_negative(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(BedError::OutOfRange {
-            field: field(),
-            value,
-            valid: "finite and >= 0".into(),
-        })
-    }
+    check::non_negative(value).map_err(|e| out_of_range(field(), e))
 }
 
 /// `value` must be finite.
 pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(BedError::OutOfRange {
-            field: field(),
-            value,
-            valid: "finite".into(),
-        })
-    }
+    check::finite(value).map_err(|e| out_of_range(field(), e))
 }
 
 /// A vector must be finite in every component.
 pub(crate) fn finite_vec(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(BedError::BadVector {
-            field: field(),
-            value: v.to_array(),
-            valid: "finite in every component",
-        })
-    }
+    check::finite_vec(v).map_err(|e| bad_vector(field(), e))
 }
 
 /// A vector must be finite and non-zero; returns it normalised.
 pub(crate) fn direction(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
-    let len = v.length();
-    if v.is_finite() && len > 0.0 && len.is_finite() {
-        Ok(v / len)
-    } else {
-        Err(BedError::BadVector {
-            field: field(),
-            value: v.to_array(),
-            valid: "finite and non-zero (a direction)",
-        })
-    }
+    check::direction(v).map_err(|e| bad_vector(field(), e))
 }

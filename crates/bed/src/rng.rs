@@ -3,68 +3,44 @@
 //! xoshiro256** (Blackman & Vigna, "Scrambled linear pseudorandom number generators", ACM TOMS 47,
 //! 2021) seeded through SplitMix64 (Steele, Lea & Flood, OOPSLA 2014), as its authors recommend;
 //! normal deviates by the Box–Muller transform (Box & Muller, Ann. Math. Stat. 29, 1958). The
-//! stream for a seed is part of the bed format: changing it changes every randomized bed.
+//! stream for a seed is part of the bed format: changing it changes every randomized bed. The
+//! generator and the transform are `entrain-base`'s; this adds the draws a bed needs (truncated
+//! normals, points in a disc).
+
+use entrain_base::random::{Spare, Stream, Xoshiro256};
 
 /// Seeded xoshiro256** generator with a cached second Box–Muller deviate.
 #[derive(Debug, Clone)]
 pub struct Rng {
-    s: [u64; 4],
-    spare: Option<f64>,
-}
-
-/// One SplitMix64 step: advances `state` and returns the next output.
-fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    stream: Xoshiro256,
+    spare: Spare,
 }
 
 impl Rng {
     /// A generator whose whole stream is fixed by `seed`.
     pub fn new(seed: u64) -> Self {
-        let mut state = seed;
-        let s = [
-            splitmix64(&mut state),
-            splitmix64(&mut state),
-            splitmix64(&mut state),
-            splitmix64(&mut state),
-        ];
-        Rng { s, spare: None }
+        Rng {
+            stream: Xoshiro256::new(seed),
+            spare: Spare::default(),
+        }
     }
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        self.stream.next_u64()
     }
 
     /// Uniform in [0, 1), with 53 random bits.
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.stream.uniform()
     }
 
     /// Standard normal deviate (mean 0, standard deviation 1).
     pub fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
+        let stream = &mut self.stream;
         // 1 − u is in (0, 1], so the logarithm is finite.
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        self.spare
+            .next(|| (1.0 - stream.uniform(), stream.uniform()))
     }
 
     /// Normal with `mean` and `std`, truncated to `[lo, hi]` (requires `lo <= mean <= hi`,

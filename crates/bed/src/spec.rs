@@ -395,11 +395,11 @@ impl BedSpec {
     /// Syntax, unknown or missing fields and wrong types are reported with line and column.
     /// Geometry is checked by [`BedSpec::build`].
     pub fn from_ron(text: &str, file: &str) -> Result<BedSpec> {
-        ron::from_str(text).map_err(|e| BedError::Syntax {
+        entrain_base::ron::parse(text).map_err(|e| BedError::Syntax {
             file: file.to_owned(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
+            line: e.line,
+            column: e.column,
+            message: e.message,
         })
     }
 
