@@ -41,6 +41,7 @@ pub mod params;
 pub mod rolling;
 pub mod spec;
 pub mod tangential;
+mod tension;
 
 pub use error::{ContactError, Result};
 pub use kinematics::{Body, Kinematics, Plane, Probe, Touch};

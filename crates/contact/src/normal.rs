@@ -1,8 +1,9 @@
 //! Normal force laws: the linear spring–dashpot and Hertz with viscoelastic damping.
 
-use crate::error::{Result, non_negative, positive, within};
+use crate::error::{Result, non_negative, positive};
 use crate::kinematics::Kinematics;
 use crate::params;
+pub use crate::tension::Tension;
 
 /// What a normal law hands to the tangential and rolling laws, and to the engine.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -33,17 +34,6 @@ pub trait NormalModel: Clone + std::fmt::Debug + Send + Sync + 'static {
     fn damping_at(&self, _kin: &Kinematics) -> f64 {
         0.0
     }
-}
-
-/// Whether a dashpot may pull the bodies together (PFC's `dp_mode` normal bit).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum Tension {
-    /// The dashpot force is added as it is, so the total may be attractive near separation.
-    #[default]
-    Allowed,
-    /// The total normal force is cut at zero: the contact never pulls.
-    CutOff,
 }
 
 /// Which mass sets the dashpot against a fixed partner (physics notes §4).
@@ -328,9 +318,4 @@ impl NormalModel for HertzNormal {
             * (kin.effective_radius * kin.overlap.max(0.0)).sqrt();
         self.alpha * (kin.effective_mass * secant).sqrt()
     }
-}
-
-/// Checks a restitution coefficient against `[lo, 1]`.
-pub(crate) fn restitution_in(e: f64, lo: f64, lo_open: bool, valid: &'static str) -> Result<f64> {
-    within("restitution", e, lo, 1.0, lo_open, false, valid)
 }

@@ -7,7 +7,7 @@
 use std::f64::consts::PI;
 
 use crate::error::{ContactError, Result, non_negative, positive, within};
-use crate::normal::{Tension, restitution_in};
+use crate::tension::Tension;
 
 /// Young's modulus and Poisson ratio of one material.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,6 +104,11 @@ fn under_critical(beta: f64) -> Result<f64> {
         true,
         "in [0, 1) for a closed-form impact (the contact never ends at β >= 1)",
     )
+}
+
+/// Checks a restitution coefficient against `[lo, 1]`.
+fn restitution_in(e: f64, lo: f64, lo_open: bool, valid: &'static str) -> Result<f64> {
+    within("restitution", e, lo, 1.0, lo_open, false, valid)
 }
 
 /// Restitution of a head-on linear spring–dashpot impact with critical ratio β in [0, 1).
