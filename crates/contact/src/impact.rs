@@ -62,6 +62,95 @@ fn kinematics(a: &Body, p: &Partner) -> Result<Option<Kinematics>> {
     }
 }
 
+/// Forces and torques on the two bodies from the last evaluation of the law.
+#[derive(Clone, Copy)]
+struct Loads {
+    f1: DVec3,
+    t1: DVec3,
+    f2: DVec3,
+    t2: DVec3,
+}
+
+impl Loads {
+    const ZERO: Loads = Loads {
+        f1: DVec3::ZERO,
+        t1: DVec3::ZERO,
+        f2: DVec3::ZERO,
+        t2: DVec3::ZERO,
+    };
+}
+
+/// Half a velocity-Verlet kick of a body by force `f` and torque `t`.
+fn half_kick(b: &mut Body, f: DVec3, t: DVec3, dt: f64) {
+    b.velocity += 0.5 * dt * f * b.inv_mass;
+    b.angular_velocity += 0.5 * dt * t * inertia_inv(b);
+}
+
+/// Velocity of body 1 relative to its partner.
+fn relative_velocity(a: &Body, p: &Partner) -> DVec3 {
+    match p {
+        Partner::Sphere(b) => a.velocity - b.velocity,
+        Partner::Plane(pl) => a.velocity - pl.velocity,
+    }
+}
+
+/// The partner as a body, for [`Impact::body2`]: a plane becomes a fixed body at its point.
+fn partner_body(p: Partner) -> Body {
+    match p {
+        Partner::Sphere(b) => b,
+        Partner::Plane(pl) => Body {
+            position: pl.point,
+            velocity: pl.velocity,
+            angular_velocity: DVec3::ZERO,
+            radius: f64::INFINITY,
+            inv_mass: 0.0,
+        },
+    }
+}
+
+/// What is measured while the impact runs.
+struct Tally {
+    start: Option<f64>,
+    end: Option<f64>,
+    max_overlap: f64,
+    max_force: f64,
+    dissipated: f64,
+    force_ended: bool,
+}
+
+impl Tally {
+    /// Evaluates the law on an overlapping pair at time `t`, records the peaks, the dissipation
+    /// and the end of the force, and returns the loads for the next kick.
+    fn evaluate<L: ContactLaw>(
+        &mut self,
+        law: &L,
+        kin: &Kinematics,
+        state: &mut L::State,
+        dt: f64,
+        t: f64,
+    ) -> Loads {
+        let out = law.evaluate(kin, state, dt);
+        self.max_overlap = self.max_overlap.max(kin.overlap);
+        self.max_force = self.max_force.max(out.normal.magnitude);
+        self.dissipated += out.dissipation.total();
+        if self.start.is_some()
+            && self.end.is_none()
+            && !self.force_ended
+            && out.normal.magnitude == 0.0
+        {
+            // Tension cut-off: the force has ended while the bodies still overlap.
+            self.end = Some(t);
+            self.force_ended = true;
+        }
+        Loads {
+            f1: out.force,
+            t1: out.torque1,
+            f2: -out.force,
+            t2: out.torque2,
+        }
+    }
+}
+
 /// Integrates an impact of body 1 on `partner` with step `dt` (s) until the bodies separate, for at
 /// most `max_steps` steps.
 ///
@@ -80,11 +169,7 @@ pub fn impact<L: ContactLaw>(
         Partner::Sphere(b) => (a.position - b.position).normalize(),
         Partner::Plane(pl) => pl.normal,
     };
-    let rel_v = |a: &Body, p: &Partner| match p {
-        Partner::Sphere(b) => a.velocity - b.velocity,
-        Partner::Plane(pl) => a.velocity - pl.velocity,
-    };
-    let v_in = rel_v(&a, &partner).dot(normal0);
+    let v_in = relative_velocity(&a, &partner).dot(normal0);
     if v_in.is_nan() || v_in >= 0.0 {
         return Err(ContactError::OutOfRange {
             parameter: "approach speed",
@@ -93,78 +178,54 @@ pub fn impact<L: ContactLaw>(
         });
     }
     let mut state = L::State::default();
-    let (mut f1, mut t1, mut f2, mut t2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    let mut loads = Loads::ZERO;
     let mut t = 0.0;
-    let mut start: Option<f64> = None;
-    let mut end: Option<f64> = None;
-    let mut max_overlap = 0.0_f64;
-    let mut max_force = 0.0_f64;
-    let mut dissipated = 0.0;
-    let mut force_ended = false;
+    let mut tally = Tally {
+        start: None,
+        end: None,
+        max_overlap: 0.0,
+        max_force: 0.0,
+        dissipated: 0.0,
+        force_ended: false,
+    };
     let mut g_prev = gap(&a, &partner);
     for _ in 0..max_steps {
         // Half kick, drift.
-        a.velocity += 0.5 * dt * f1 * a.inv_mass;
-        a.angular_velocity += 0.5 * dt * t1 * inertia_inv(&a);
+        half_kick(&mut a, loads.f1, loads.t1, dt);
         a.position += dt * a.velocity;
         match &mut partner {
             Partner::Sphere(b) => {
-                b.velocity += 0.5 * dt * f2 * b.inv_mass;
-                b.angular_velocity += 0.5 * dt * t2 * inertia_inv(b);
+                half_kick(b, loads.f2, loads.t2, dt);
                 b.position += dt * b.velocity;
             }
             Partner::Plane(pl) => pl.point += dt * pl.velocity,
         }
         t += dt;
         let g = gap(&a, &partner);
-        if start.is_none() && g < 0.0 {
-            start = Some(t - dt * g / (g - g_prev));
+        if tally.start.is_none() && g < 0.0 {
+            tally.start = Some(t - dt * g / (g - g_prev));
         }
-        (f1, t1, f2, t2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        loads = Loads::ZERO;
         if let Some(kin) = kinematics(&a, &partner)? {
-            let out = law.evaluate(&kin, &mut state, dt);
-            f1 = out.force;
-            t1 = out.torque1;
-            f2 = -out.force;
-            t2 = out.torque2;
-            max_overlap = max_overlap.max(kin.overlap);
-            max_force = max_force.max(out.normal.magnitude);
-            dissipated += out.dissipation.total();
-            if start.is_some() && end.is_none() && !force_ended && out.normal.magnitude == 0.0 {
-                // Tension cut-off: the force has ended while the bodies still overlap.
-                end = Some(t);
-                force_ended = true;
-            }
-        } else if let Some(start) = start {
-            let end = end.unwrap_or(t - dt * g / (g - g_prev));
+            loads = tally.evaluate(law, &kin, &mut state, dt, t);
+        } else if let Some(start) = tally.start {
+            let end = tally.end.unwrap_or(t - dt * g / (g - g_prev));
             // Second half kick is not needed: no force any more; separated.
-            let v_out = rel_v(&a, &partner).dot(normal0);
-            let body2 = match partner {
-                Partner::Sphere(b) => b,
-                Partner::Plane(pl) => Body {
-                    position: pl.point,
-                    velocity: pl.velocity,
-                    angular_velocity: DVec3::ZERO,
-                    radius: f64::INFINITY,
-                    inv_mass: 0.0,
-                },
-            };
+            let v_out = relative_velocity(&a, &partner).dot(normal0);
             return Ok(Impact {
                 restitution: v_out / -v_in,
                 contact_time: end - start,
-                max_overlap,
-                max_force,
+                max_overlap: tally.max_overlap,
+                max_force: tally.max_force,
                 body1: a,
-                body2,
-                dissipated,
+                body2: partner_body(partner),
+                dissipated: tally.dissipated,
             });
         }
         g_prev = g;
-        a.velocity += 0.5 * dt * f1 * a.inv_mass;
-        a.angular_velocity += 0.5 * dt * t1 * inertia_inv(&a);
+        half_kick(&mut a, loads.f1, loads.t1, dt);
         if let Partner::Sphere(b) = &mut partner {
-            b.velocity += 0.5 * dt * f2 * b.inv_mass;
-            b.angular_velocity += 0.5 * dt * t2 * inertia_inv(b);
+            half_kick(b, loads.f2, loads.t2, dt);
         }
     }
     Err(ContactError::OutOfRange {
