@@ -52,14 +52,18 @@ pub mod error;
 mod export;
 mod grid;
 pub mod locate;
+mod overlap;
+mod place;
 pub mod pocket;
 mod region;
 pub mod rng;
+mod search;
 pub mod spec;
 
 pub use bed::{Bed, PieceSpan, Spheres, Wall, WallShape};
-pub use build::{MAX_SPHERES, OVERLAP_TOLERANCE, from_ron, load};
+pub use build::{MAX_SPHERES, from_ron, load};
 pub use error::{BedError, Result, SphereId};
+pub use overlap::OVERLAP_TOLERANCE;
 pub use pocket::{
     ChainLink, Downstream, INSIDE_TOLERANCE, Orientation, Placement, Pocket, RAY_TOLERANCE,
     SAME_REST_TOLERANCE,

@@ -295,7 +295,7 @@ pub struct PlacementSpec {
     pub pocket: PocketChoice,
     /// Only pockets of this orientation are candidates for `Central` and `Nearest` (default: any).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub orientation: Option<crate::Orientation>,
+    pub orientation: Option<Orientation>,
     /// Flow direction (default `PerpendicularToEdge(near_deg: 90.0)`).
     #[serde(default, skip_serializing_if = "is_default")]
     pub flow: Flow,
@@ -303,6 +303,16 @@ pub struct PlacementSpec {
     /// pockets" asks for k, and a bed with a shorter chain is refused.
     #[serde(default, skip_serializing_if = "is_zero_usize")]
     pub pockets_downstream: usize,
+}
+
+/// Which way a pocket's triangle points, in the frame of the piece of its first support (a
+/// hexagonal layer's rows run along that frame's x).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Orientation {
+    /// One corner towards +y, the opposite edge towards −y.
+    PlusY,
+    /// One corner towards −y, the opposite edge towards +y.
+    MinusY,
 }
 
 /// How the pocket is chosen.
