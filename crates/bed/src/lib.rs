@@ -50,6 +50,7 @@ mod build;
 pub mod csv;
 pub mod error;
 mod export;
+mod generate;
 mod grid;
 pub mod locate;
 mod overlap;
@@ -59,6 +60,8 @@ mod region;
 pub mod rng;
 mod search;
 pub mod spec;
+mod validate;
+mod walls;
 
 pub use bed::{Bed, PieceSpan, Spheres, Wall, WallShape};
 pub use build::{MAX_SPHERES, from_ron, load};

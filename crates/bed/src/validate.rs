@@ -1,0 +1,184 @@
+//! Checks of a specification's fields before anything is built, and the sphere count of a
+//! piece they allow.
+
+use crate::error::{self, BedError, Result};
+use crate::spec::{
+    DiameterDistribution, Flow, Jitter, Perturbation, PieceKind, PieceSpec, PlacementSpec,
+    PocketChoice, SphereSpec,
+};
+
+/// Checks a piece's fields and returns the number of spheres it generates before regions.
+pub(crate) fn validate_piece(
+    piece: &PieceSpec,
+    list: Option<&[SphereSpec]>,
+    i: usize,
+) -> Result<u128> {
+    let f = |name: &str| format!("pieces[{i}].{name}");
+    let mut nominal: Vec<f64> = Vec::new();
+    match &piece.kind {
+        PieceKind::HexLayer {
+            nx,
+            ny,
+            diameter,
+            gap,
+            origin,
+            angle_deg,
+            layers,
+            stacking: _,
+        } => {
+            for (name, v) in [("nx", nx), ("ny", ny), ("layers", layers)] {
+                if *v == 0 {
+                    return Err(BedError::OutOfRange {
+                        field: f(&format!("kind.HexLayer.{name}")),
+                        value: 0.0,
+                        valid: "an integer >= 1".into(),
+                    });
+                }
+            }
+            let d = error::positive(|| f("kind.HexLayer.diameter"), *diameter)?;
+            let g = error::non_negative(|| f("kind.HexLayer.gap"), *gap)?;
+            error::finite_vec(|| f("kind.HexLayer.origin"), *origin)?;
+            error::finite(|| f("kind.HexLayer.angle_deg"), *angle_deg)?;
+            let s = d + g;
+            if *layers > 1 && 3.0 * d * d - s * s <= 0.0 {
+                return Err(BedError::OutOfRange {
+                    field: f("kind.HexLayer.gap"),
+                    value: g,
+                    valid: format!(
+                        "< (√3 − 1) × diameter = {:e} m when layers > 1 (else a sphere of the next layer falls through)",
+                        (3f64.sqrt() - 1.0) * d
+                    ),
+                });
+            }
+            nominal.push(d);
+        }
+        PieceKind::Spheres { .. } | PieceKind::Csv { .. } => {
+            let spheres: &[SphereSpec] = match (&piece.kind, list) {
+                (PieceKind::Spheres { spheres, .. }, _) => spheres,
+                (_, Some(l)) => l,
+                _ => &[],
+            };
+            let kind = match &piece.kind {
+                PieceKind::Spheres { frame_deg, .. } => {
+                    error::finite(|| f("kind.Spheres.frame_deg"), *frame_deg)?;
+                    "kind.Spheres.spheres"
+                }
+                _ => "kind.Csv",
+            };
+            for (k, s) in spheres.iter().enumerate() {
+                error::finite_vec(|| f(&format!("{kind}[{k}].centre")), s.centre)?;
+                error::positive(|| f(&format!("{kind}[{k}].diameter")), s.diameter)?;
+            }
+            nominal.extend(spheres.iter().map(|s| s.diameter));
+        }
+    }
+    if let Some(p) = &piece.perturb {
+        validate_perturbation(p, &nominal, i)?;
+    }
+    if let Some(r) = &piece.keep {
+        r.validate(&f("keep"))?;
+    }
+    if let Some(r) = &piece.cut {
+        r.validate(&f("cut"))?;
+    }
+    Ok(count(piece, list))
+}
+
+fn validate_perturbation(p: &Perturbation, nominal: &[f64], i: usize) -> Result<()> {
+    let f = |name: &str| format!("pieces[{i}].perturb.{name}");
+    if let Some(dist) = &p.diameter {
+        let (name, min, max, needs_nominal) = match dist {
+            DiameterDistribution::Uniform { min, max } => ("Uniform", *min, *max, false),
+            DiameterDistribution::Normal { std, min, max } => {
+                error::non_negative(|| f("diameter.Normal.std"), *std)?;
+                ("Normal", *min, *max, true)
+            }
+            DiameterDistribution::LogNormal { sigma, min, max } => {
+                error::non_negative(|| f("diameter.LogNormal.sigma"), *sigma)?;
+                ("LogNormal", *min, *max, true)
+            }
+        };
+        error::positive(|| f(&format!("diameter.{name}.min")), min)?;
+        if !(max.is_finite() && max >= min) {
+            return Err(BedError::OutOfRange {
+                field: f(&format!("diameter.{name}.max")),
+                value: max,
+                valid: format!("finite and >= min = {min:?}"),
+            });
+        }
+        if needs_nominal {
+            if let Some(d) = nominal.iter().find(|d| !(min..=max).contains(*d)) {
+                return Err(BedError::Invalid {
+                    field: f(&format!("diameter.{name}")),
+                    message: format!(
+                        "the nominal diameter {d:?} m (the {}) must lie in [min, max] = [{min:?}, {max:?}] m",
+                        if name == "Normal" { "mean" } else { "median" }
+                    ),
+                });
+            }
+        }
+    }
+    for (name, j) in [("horizontal", &p.horizontal), ("vertical", &p.vertical)] {
+        match j {
+            Some(Jitter::Uniform { max }) => {
+                error::non_negative(|| f(&format!("{name}.Uniform.max")), *max)?;
+            }
+            Some(Jitter::Normal { std, max }) => {
+                error::non_negative(|| f(&format!("{name}.Normal.std")), *std)?;
+                error::non_negative(|| f(&format!("{name}.Normal.max")), *max)?;
+            }
+            None => {}
+        }
+    }
+    Ok(())
+}
+
+/// Spheres a piece generates before regions.
+pub(crate) fn count(piece: &PieceSpec, list: Option<&[SphereSpec]>) -> u128 {
+    match &piece.kind {
+        PieceKind::HexLayer { nx, ny, layers, .. } => {
+            u128::from(*nx) * u128::from(*ny) * u128::from(*layers)
+        }
+        PieceKind::Spheres { spheres, .. } => spheres.len() as u128,
+        PieceKind::Csv { .. } => list.map_or(0, |l| l.len() as u128),
+    }
+}
+
+/// A material name must be non-empty and hold no comma, quote or line break, so that it is one
+/// field of the CSV export (`Bed::write_csv`) as written, unquoted.
+pub(crate) fn material_name(field: impl FnOnce() -> String, name: &str) -> Result<()> {
+    if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
+        return Err(BedError::Invalid {
+            field: field(),
+            message: format!(
+                "material name {name:?}: must be non-empty, without comma, double quote or line break"
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl PlacementSpec {
+    /// Checks the grain diameter and flow angles.
+    pub fn validate(&self) -> Result<()> {
+        error::positive(|| "placement.grain_diameter".into(), self.grain_diameter)?;
+        match self.flow {
+            Flow::Angle { deg } => {
+                error::finite(|| "placement.flow.Angle.deg".into(), deg)?;
+            }
+            Flow::PerpendicularToEdge { near_deg } => {
+                error::finite(
+                    || "placement.flow.PerpendicularToEdge.near_deg".into(),
+                    near_deg,
+                )?;
+            }
+            Flow::TowardsVertex { near_deg } => {
+                error::finite(|| "placement.flow.TowardsVertex.near_deg".into(), near_deg)?;
+            }
+        }
+        if let PocketChoice::Nearest(p) = self.pocket {
+            error::finite_vec(|| "placement.pocket.Nearest".into(), p)?;
+        }
+        Ok(())
+    }
+}

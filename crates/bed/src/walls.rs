@@ -1,0 +1,119 @@
+//! Walls from their specification: checked, turned into parry3d shapes at their poses.
+
+use glam::{DQuat, DVec3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::{Cuboid, HalfSpace, TriMesh};
+
+use crate::bed::{Wall, WallShape};
+use crate::error::{self, BedError, Result};
+use crate::spec::WallSpec;
+use crate::validate::material_name;
+
+/// Builds wall `i`; `intern` gives the index of a material name.
+pub(crate) fn build_wall(
+    w: &WallSpec,
+    i: usize,
+    intern: &mut impl FnMut(&str) -> Result<u16>,
+) -> Result<Wall> {
+    let f = |name: &str| format!("walls[{i}].{name}");
+    let (shape, pose, material) = match w {
+        WallSpec::HalfSpace {
+            point,
+            normal,
+            material,
+        } => {
+            let p = error::finite_vec(|| f("HalfSpace.point"), *point)?;
+            let n = error::direction(|| f("HalfSpace.normal"), *normal)?;
+            (
+                WallShape::HalfSpace(HalfSpace::new(n)),
+                Pose::from_translation(p),
+                material,
+            )
+        }
+        WallSpec::Cuboid {
+            centre,
+            half_extents,
+            axis,
+            angle_deg,
+            material,
+        } => {
+            let c = error::finite_vec(|| f("Cuboid.centre"), *centre)?;
+            let he = error::finite_vec(|| f("Cuboid.half_extents"), *half_extents)?;
+            if !he.cmpgt(DVec3::ZERO).all() {
+                return Err(BedError::BadVector {
+                    field: f("Cuboid.half_extents"),
+                    value: he.to_array(),
+                    valid: "> 0 in every component",
+                });
+            }
+            let a = error::direction(|| f("Cuboid.axis"), *axis)?;
+            let angle = error::finite(|| f("Cuboid.angle_deg"), *angle_deg)?.to_radians();
+            (
+                WallShape::Cuboid(Cuboid::new(he)),
+                Pose::from_parts(c, DQuat::from_axis_angle(a, angle)),
+                material,
+            )
+        }
+        WallSpec::TriMesh {
+            vertices,
+            triangles,
+            material,
+        } => (
+            WallShape::TriMesh(Box::new(trimesh(vertices, triangles, &f)?)),
+            Pose::IDENTITY,
+            material,
+        ),
+    };
+    let kind = match w {
+        WallSpec::HalfSpace { .. } => "HalfSpace",
+        WallSpec::Cuboid { .. } => "Cuboid",
+        WallSpec::TriMesh { .. } => "TriMesh",
+    };
+    material_name(|| f(&format!("{kind}.material")), material)?;
+    Ok(Wall {
+        shape,
+        pose,
+        material: intern(material)?,
+        spec: w.clone(),
+    })
+}
+
+/// A triangle mesh wall, every vertex, index and triangle checked first so that a bad one is
+/// reported by its field rather than by parry3d.
+fn trimesh(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    f: &impl Fn(&str) -> String,
+) -> Result<TriMesh> {
+    for (k, v) in vertices.iter().enumerate() {
+        error::finite_vec(|| f(&format!("TriMesh.vertices[{k}]")), *v)?;
+    }
+    if triangles.is_empty() {
+        return Err(BedError::Invalid {
+            field: f("TriMesh.triangles"),
+            message: "needs at least one triangle".into(),
+        });
+    }
+    for (k, t) in triangles.iter().enumerate() {
+        if let Some(bad) = t.iter().find(|&&v| v as usize >= vertices.len()) {
+            return Err(BedError::Invalid {
+                field: f(&format!("TriMesh.triangles[{k}]")),
+                message: format!(
+                    "vertex index {bad} out of range: there are {} vertices",
+                    vertices.len()
+                ),
+            });
+        }
+        let [a, b, c] = t.map(|v| vertices[v as usize]);
+        if (b - a).cross(c - a).length_squared() == 0.0 {
+            return Err(BedError::Invalid {
+                field: f(&format!("TriMesh.triangles[{k}]")),
+                message: "degenerate triangle (zero area)".into(),
+            });
+        }
+    }
+    TriMesh::new(vertices.to_vec(), triangles.to_vec()).map_err(|e| BedError::Invalid {
+        field: f("TriMesh"),
+        message: format!("{e:?}"),
+    })
+}
