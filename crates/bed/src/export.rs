@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::bed::{Bed, WallShape};
+use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
 use crate::spec::{BedSpec, PieceKind, PieceSpec, SphereSpec};
 
@@ -123,69 +123,12 @@ impl Bed {
     /// `2 × extent` wide where extent is the spheres' largest horizontal spread (at least 0.1 m
     /// if there are none).
     pub fn write_vtp_walls(&self, mut w: impl Write) -> std::io::Result<()> {
-        let (lo, hi) = self
-            .fixed
-            .centres()
-            .iter()
-            .chain(self.mobile.centres())
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), c| {
-                (lo.min(*c), hi.max(*c))
-            });
-        let (middle, half) = if lo.x.is_finite() {
-            (0.5 * (lo + hi), (hi - lo).max_element().max(0.05))
-        } else {
-            (DVec3::ZERO, 0.05)
-        };
-        let mut pts: Vec<DVec3> = Vec::new();
-        let mut polys: Vec<Vec<usize>> = Vec::new();
-        let mut cell_wall: Vec<usize> = Vec::new();
-        let mut cell_material: Vec<u16> = Vec::new();
-        for (k, wall) in self.walls.iter().enumerate() {
-            let base = pts.len();
-            let mut faces: Vec<Vec<usize>> = Vec::new();
-            match &wall.shape {
-                WallShape::HalfSpace(h) => {
-                    let n = wall.pose.rotation * h.normal;
-                    let o = wall.pose.translation;
-                    let centre = middle - (middle - o).dot(n) * n;
-                    let (a, b) = n.any_orthonormal_pair();
-                    for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                        pts.push(centre + half * (s * a + t * b));
-                    }
-                    faces.push(vec![0, 1, 2, 3]);
-                }
-                WallShape::Cuboid(c) => {
-                    let he = c.half_extents;
-                    for i in 0..8 {
-                        let s = DVec3::new(
-                            if i & 1 == 0 { -1.0 } else { 1.0 },
-                            if i & 2 == 0 { -1.0 } else { 1.0 },
-                            if i & 4 == 0 { -1.0 } else { 1.0 },
-                        );
-                        pts.push(wall.pose.translation + wall.pose.rotation * (s * he));
-                    }
-                    for f in [
-                        [0, 2, 3, 1],
-                        [4, 5, 7, 6],
-                        [0, 1, 5, 4],
-                        [2, 6, 7, 3],
-                        [0, 4, 6, 2],
-                        [1, 3, 7, 5],
-                    ] {
-                        faces.push(f.to_vec());
-                    }
-                }
-                WallShape::TriMesh(m) => {
-                    pts.extend(m.vertices().iter().copied());
-                    faces.extend(m.indices().iter().map(|t| t.map(|v| v as usize).to_vec()));
-                }
-            }
-            for f in faces {
-                polys.push(f.into_iter().map(|v| v + base).collect());
-                cell_wall.push(k);
-                cell_material.push(wall.material);
-            }
-        }
+        let WallPolygons {
+            pts,
+            polys,
+            cell_wall,
+            cell_material,
+        } = self.wall_polygons();
         vtp_open(&mut w, pts.len(), 0, polys.len())?;
         writeln!(w, r#"      <CellData Scalars="wall">"#)?;
         data_array(
@@ -227,6 +170,34 @@ impl Bed {
         data_array(&mut w, "Int64", "offsets", 1, offsets)?;
         writeln!(w, "      </Polys>")?;
         vtp_close(&mut w)
+    }
+
+    /// The walls as polygons, a half-space as a square of its plane (see
+    /// [`Bed::write_vtp_walls`]).
+    fn wall_polygons(&self) -> WallPolygons {
+        let (lo, hi) = self
+            .fixed
+            .centres()
+            .iter()
+            .chain(self.mobile.centres())
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), c| {
+                (lo.min(*c), hi.max(*c))
+            });
+        let (middle, half) = if lo.x.is_finite() {
+            (0.5 * (lo + hi), (hi - lo).max_element().max(0.05))
+        } else {
+            (DVec3::ZERO, 0.05)
+        };
+        let mut out = WallPolygons::default();
+        for (k, wall) in self.walls.iter().enumerate() {
+            let base = out.pts.len();
+            for f in wall_faces(wall, middle, half, &mut out.pts) {
+                out.polys.push(f.into_iter().map(|v| v + base).collect());
+                out.cell_wall.push(k);
+                out.cell_material.push(wall.material);
+            }
+        }
+        out
     }
 
     /// Writes `<stem>.csv`, `<stem>_spheres.vtp` and (if there are walls) `<stem>_walls.vtp`;
@@ -302,6 +273,60 @@ impl Bed {
     pub fn to_ron(&self) -> Result<String> {
         self.to_spec().to_ron()
     }
+}
+
+/// Walls as VTK polygons: the points, each face as indices into them, and each face's wall
+/// index and material.
+#[derive(Default)]
+struct WallPolygons {
+    pts: Vec<DVec3>,
+    polys: Vec<Vec<usize>>,
+    cell_wall: Vec<usize>,
+    cell_material: Vec<u16>,
+}
+
+/// Appends a wall's corners to `pts` and returns its faces, as indices counted from the first
+/// corner appended. A half-space is a square of side `2 × half` centred below `middle`.
+fn wall_faces(wall: &Wall, middle: DVec3, half: f64, pts: &mut Vec<DVec3>) -> Vec<Vec<usize>> {
+    let mut faces: Vec<Vec<usize>> = Vec::new();
+    match &wall.shape {
+        WallShape::HalfSpace(h) => {
+            let n = wall.pose.rotation * h.normal;
+            let o = wall.pose.translation;
+            let centre = middle - (middle - o).dot(n) * n;
+            let (a, b) = n.any_orthonormal_pair();
+            for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                pts.push(centre + half * (s * a + t * b));
+            }
+            faces.push(vec![0, 1, 2, 3]);
+        }
+        WallShape::Cuboid(c) => {
+            let he = c.half_extents;
+            for i in 0..8 {
+                let s = DVec3::new(
+                    if i & 1 == 0 { -1.0 } else { 1.0 },
+                    if i & 2 == 0 { -1.0 } else { 1.0 },
+                    if i & 4 == 0 { -1.0 } else { 1.0 },
+                );
+                pts.push(wall.pose.translation + wall.pose.rotation * (s * he));
+            }
+            for f in [
+                [0, 2, 3, 1],
+                [4, 5, 7, 6],
+                [0, 1, 5, 4],
+                [2, 6, 7, 3],
+                [0, 4, 6, 2],
+                [1, 3, 7, 5],
+            ] {
+                faces.push(f.to_vec());
+            }
+        }
+        WallShape::TriMesh(m) => {
+            pts.extend(m.vertices().iter().copied());
+            faces.extend(m.indices().iter().map(|t| t.map(|v| v as usize).to_vec()));
+        }
+    }
+    faces
 }
 
 /// A number that reads back exactly (shortest round-trip form, exponent notation).
