@@ -37,6 +37,7 @@
 //! ```
 
 mod error;
+mod font;
 mod model;
 mod output;
 pub mod paper;

@@ -1,8 +1,6 @@
 //! The figure description: plain data, no drawing.
 
-use std::path::Path;
-
-use crate::error::{AxisId, DataError, PlotError};
+use crate::error::{AxisId, DataError};
 
 /// Colour-blind-safe palette (Okabe & Ito 2008), as sRGB triples, ordered for contrast on white.
 ///
@@ -394,22 +392,6 @@ impl Figure {
         }
         Ok(())
     }
-
-    /// Write `stem.svg` and `stem.png` atomically (each drawn to `*.tmp`, then renamed).
-    ///
-    /// `stem` is used verbatim plus the extension (`fig9_λ0.27` → `fig9_λ0.27.svg`); missing
-    /// parent directories are created. On error no final file is created or replaced and no
-    /// `.tmp` file is left behind.
-    pub fn write(&self, stem: impl AsRef<Path>) -> Result<Written, PlotError> {
-        crate::output::write_layout(
-            stem.as_ref(),
-            crate::render::Layout {
-                rows: 1,
-                cols: 1,
-                figures: std::slice::from_ref(self),
-            },
-        )
-    }
 }
 
 /// Several figures drawn as panels of one image, row by row (e.g. Fig. 11's four panels).
@@ -434,17 +416,24 @@ impl Panels {
     pub fn cell_size(&self) -> (u32, u32) {
         cell_size(&self.figures)
     }
+}
 
-    /// Write `stem.svg` and `stem.png` atomically, like [`Figure::write`].
-    pub fn write(&self, stem: impl AsRef<Path>) -> Result<Written, PlotError> {
-        crate::output::write_layout(
-            stem.as_ref(),
-            crate::render::Layout {
-                rows: self.rows,
-                cols: self.cols,
-                figures: &self.figures,
-            },
-        )
+/// The figures to draw in one image: one figure (1×1) or a grid of panels.
+pub(crate) struct Layout<'a> {
+    pub rows: usize,
+    pub cols: usize,
+    pub figures: &'a [Figure],
+}
+
+impl Layout<'_> {
+    pub fn validate(&self) -> Result<(), DataError> {
+        validate_layout(self.rows, self.cols, self.figures)
+    }
+
+    /// Pixel size of the whole image.
+    pub fn size(&self) -> (u32, u32) {
+        let (w, h) = cell_size(self.figures);
+        (w * self.cols as u32, h * self.rows as u32)
     }
 }
 

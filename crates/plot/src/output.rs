@@ -1,35 +1,47 @@
-//! Font registration and atomic SVG + PNG output.
+//! Atomic SVG + PNG output: both images rendered in memory, written to `*.tmp`, then renamed.
 
 use std::ffi::OsString;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Once;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 
 use crate::error::PlotError;
-use crate::model::Written;
-use crate::render::{FONT, Layout, draw_layout};
+use crate::font::ensure_font;
+use crate::model::{Figure, Layout, Panels, Written};
+use crate::render::draw_layout;
 
-/// DejaVu Sans (Bitstream Vera licence, see `assets/LICENSE-DejaVu.txt`).
-static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+impl Figure {
+    /// Write `stem.svg` and `stem.png` atomically (each drawn to `*.tmp`, then renamed).
+    ///
+    /// `stem` is used verbatim plus the extension (`fig9_λ0.27` → `fig9_λ0.27.svg`); missing
+    /// parent directories are created. On error no final file is created or replaced and no
+    /// `.tmp` file is left behind.
+    pub fn write(&self, stem: impl AsRef<Path>) -> Result<Written, PlotError> {
+        write_layout(
+            stem.as_ref(),
+            Layout {
+                rows: 1,
+                cols: 1,
+                figures: std::slice::from_ref(self),
+            },
+        )
+    }
+}
 
-static FONT_ONCE: Once = Once::new();
-static FONT_OK: AtomicBool = AtomicBool::new(false);
-
-/// Register the embedded font with plotters (once per process), both as the generic
-/// `"sans-serif"` family and under the family list the crate draws with, which SVG files name
-/// so that viewers use DejaVu Sans when installed (matching the PNG metrics).
-fn ensure_font() -> bool {
-    FONT_ONCE.call_once(|| {
-        let ok = register_font("sans-serif", FontStyle::Normal, DEJAVU_SANS).is_ok()
-            && register_font(FONT, FontStyle::Normal, DEJAVU_SANS).is_ok();
-        FONT_OK.store(ok, Ordering::SeqCst);
-    });
-    FONT_OK.load(Ordering::SeqCst)
+impl Panels {
+    /// Write `stem.svg` and `stem.png` atomically, like [`Figure::write`].
+    pub fn write(&self, stem: impl AsRef<Path>) -> Result<Written, PlotError> {
+        write_layout(
+            stem.as_ref(),
+            Layout {
+                rows: self.rows,
+                cols: self.cols,
+                figures: &self.figures,
+            },
+        )
+    }
 }
 
 /// `stem` with `.ext` appended verbatim (no `with_extension`, stems may contain dots).
@@ -79,7 +91,7 @@ fn write_tmp(tmp: &Path, bytes: &[u8]) -> Result<(), PlotError> {
 }
 
 /// Validate, render both formats in memory, write `*.tmp` files, then rename them into place.
-pub(crate) fn write_layout(stem: &Path, layout: Layout<'_>) -> Result<Written, PlotError> {
+fn write_layout(stem: &Path, layout: Layout<'_>) -> Result<Written, PlotError> {
     let svg_path = with_suffix(stem, ".svg");
     let png_path = with_suffix(stem, ".png");
     layout.validate().map_err(|error| PlotError::Data {
@@ -128,7 +140,7 @@ pub(crate) fn write_layout(stem: &Path, layout: Layout<'_>) -> Result<Written, P
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{Axis, Figure, Series};
+    use crate::model::{Axis, Series};
 
     #[test]
     fn png_output_decodes_and_shows_text() {

@@ -10,34 +10,11 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::error::DataError;
+use crate::font::FONT;
 use crate::model::{
-    Dash, Figure, LegendPosition, Marker, Orientation, PALETTE, Scale, Series, SeriesKind,
+    Dash, Figure, Layout, LegendPosition, Marker, Orientation, PALETTE, Scale, Series, SeriesKind,
 };
 use crate::ticks::{self, Ticks};
-
-/// Font family of all text: the embedded DejaVu Sans (registered under this exact name), with
-/// a generic fallback for SVG viewers that lack it.
-pub(crate) const FONT: &str = "DejaVu Sans, sans-serif";
-
-/// The figures to draw in one image: one figure (1×1) or a grid of panels.
-pub(crate) struct Layout<'a> {
-    pub rows: usize,
-    pub cols: usize,
-    pub figures: &'a [Figure],
-}
-
-impl Layout<'_> {
-    pub fn validate(&self) -> Result<(), DataError> {
-        crate::model::validate_layout(self.rows, self.cols, self.figures)
-    }
-
-    /// Pixel size of the whole image.
-    pub fn size(&self) -> (u32, u32) {
-        let (w, h) = crate::model::cell_size(self.figures);
-        (w * self.cols as u32, h * self.rows as u32)
-    }
-}
 
 type DrawResult<T> = Result<T, String>;
 
