@@ -146,22 +146,14 @@ pub fn bisect<E>(
 /// multiplied by `factor` (> 1), at most `max` times. Returns the bracket `(lo, hi)` with
 /// `low_side(hi)` false and the number of growths, or [`SearchError::NoBracket`] after `max`.
 pub fn grow_up<E>(
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     factor: f64,
     max: u32,
     mut low_side: impl FnMut(f64) -> Result<bool, E>,
 ) -> Result<(f64, f64, u32), SearchError<E>> {
-    let mut grown = 0;
-    while low_side(hi)? {
-        lo = hi;
-        hi *= factor;
-        grown += 1;
-        if grown > max {
-            return Err(SearchError::NoBracket { lo, hi });
-        }
-    }
-    Ok((lo, hi, grown))
+    let (kept, moved, grown) = grow(lo, hi, |x| x * factor, max, |x| low_side(x))?;
+    Ok((kept, moved, grown))
 }
 
 /// Grows a lower end: while `low_side(lo)` is false, the old `lo` becomes `hi` and `lo` is
@@ -169,22 +161,48 @@ pub fn grow_up<E>(
 /// `hi` the last point found on the upper side (the given, untested `hi` when `lo` was already
 /// low), and the number of growths.
 pub fn grow_down<E>(
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     factor: f64,
     max: u32,
     mut low_side: impl FnMut(f64) -> Result<bool, E>,
 ) -> Result<(f64, f64, u32), SearchError<E>> {
+    let (kept, moved, grown) = grow(hi, lo, |x| x / factor, max, |x| low_side(x).map(|b| !b))
+        .map_err(|e| match e {
+            SearchError::NoBracket {
+                lo: kept,
+                hi: moved,
+            } => SearchError::NoBracket {
+                lo: moved,
+                hi: kept,
+            },
+            e => e,
+        })?;
+    Ok((moved, kept, grown))
+}
+
+/// Moves one end of a bracket (`moving`) by `step` while `wrong_side(moving)` holds, the end
+/// it leaves becoming the other (`kept`); at most `max` times. Returns (kept, moving, growths).
+fn grow<E>(
+    mut kept: f64,
+    mut moving: f64,
+    step: impl Fn(f64) -> f64,
+    max: u32,
+    mut wrong_side: impl FnMut(f64) -> Result<bool, E>,
+) -> Result<(f64, f64, u32), SearchError<E>> {
     let mut grown = 0;
-    while !low_side(lo)? {
-        hi = lo;
-        lo /= factor;
+    while wrong_side(moving)? {
+        kept = moving;
+        moving = step(moving);
         grown += 1;
         if grown > max {
-            return Err(SearchError::NoBracket { lo, hi });
+            return Err(SearchError::NoBracket {
+                lo: kept,
+                hi: moving,
+            });
         }
     }
-    Ok((lo, hi, grown))
+    Ok((kept, moving, grown))
 }
 
 /// Brent's root finder (Brent 1973, "Algorithms for minimization without derivatives", ch. 4)

@@ -168,8 +168,9 @@ impl Placement {
 
     /// The start pocket as the rolling-pivot model sees it: its supports, the grain at rest and
     /// the flow handed to [`entrain_pivot::Pivot::from_pocket`] (statics pick the pivot; on a
-    /// regular pocket the same edge or vertex as [`Placement::downstream`]). `density` in kg/m³.
-    pub fn pivot(&self, density: f64) -> Result<entrain_pivot::Pivot, BedError> {
+    /// regular pocket the same edge or vertex as [`Placement::downstream`]), for a grain of
+    /// `density` (kg/m³) under `gravity` (m/s², along −z).
+    pub fn pivot(&self, density: f64, gravity: f64) -> Result<entrain_pivot::Pivot, BedError> {
         let sphere = |c: DVec3, r: f64| entrain_pivot::Sphere {
             center: c,
             radius: r,
@@ -184,6 +185,7 @@ impl Placement {
         };
         let setting = entrain_pivot::Setting {
             flow: self.flow,
+            gravity: DVec3::new(0.0, 0.0, -gravity),
             ..entrain_pivot::Setting::horizontal(0.0, density).map_err(invalid)?
         };
         entrain_pivot::Pivot::from_pocket(&pocket, &setting).map_err(invalid)

@@ -21,7 +21,7 @@ fn placement_and_pivot_model_agree_on_the_start_pocket() {
         let Some(placement) = bed.placement.as_ref() else {
             continue;
         };
-        let pivot = placement.pivot(7850.0).unwrap();
+        let pivot = placement.pivot(7850.0, 9.81).unwrap();
         // Both are closed-form geometry on the same centres: rounding only (1e-12 relative).
         let (a, b) = (placement.pivot_angle(), pivot.theta0);
         assert!(

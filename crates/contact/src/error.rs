@@ -1,5 +1,6 @@
 //! The one error type of the crate: what was wrong, with the valid range.
 
+use entrain_base::check;
 use thiserror::Error;
 
 /// Why a contact parameter or a pair of bodies was refused.
@@ -51,33 +52,22 @@ pub enum ContactError {
 /// Result alias of this crate.
 pub type Result<T, E = ContactError> = std::result::Result<T, E>;
 
-const FINITE_POSITIVE: &str = "finite and > 0";
-const FINITE_NON_NEGATIVE: &str = "finite and >= 0";
+fn out_of_range(parameter: &'static str, e: check::OutOfRange) -> ContactError {
+    ContactError::OutOfRange {
+        parameter,
+        value: e.value,
+        valid: e.valid,
+    }
+}
 
 /// `value` must be finite and strictly positive.
 pub(crate) fn positive(parameter: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ContactError::OutOfRange {
-            parameter,
-            value,
-            valid: FINITE_POSITIVE,
-        })
-    }
+    check::positive(value).map_err(|e| out_of_range(parameter, e))
 }
 
 /// `value` must be finite and not negative.
 pub(crate) fn non_negative(parameter: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(ContactError::OutOfRange {
-            parameter,
-            value,
-            valid: FINITE_NON_NEGATIVE,
-        })
-    }
+    check::non_negative(value).map_err(|e| out_of_range(parameter, e))
 }
 
 /// `value` must lie in `[lo, hi]` (`lo_open`/`hi_open` exclude the ends); `valid` names the range.
@@ -90,28 +80,15 @@ pub(crate) fn within(
     hi_open: bool,
     valid: &'static str,
 ) -> Result<f64> {
-    let above = if lo_open { value > lo } else { value >= lo };
-    let below = if hi_open { value < hi } else { value <= hi };
-    if value.is_finite() && above && below {
-        Ok(value)
-    } else {
-        Err(ContactError::OutOfRange {
-            parameter,
-            value,
-            valid,
-        })
-    }
+    check::within(value, (lo, hi), (lo_open, hi_open), valid)
+        .map_err(|e| out_of_range(parameter, e))
 }
 
 /// A vector must be finite in every component.
 pub(crate) fn finite_vec(parameter: &'static str, v: glam::DVec3) -> Result<glam::DVec3> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(ContactError::BadVector {
-            parameter,
-            value: v.to_array(),
-            valid: "finite in every component",
-        })
-    }
+    check::finite_vec(v).map_err(|e| ContactError::BadVector {
+        parameter,
+        value: e.value,
+        valid: e.valid,
+    })
 }

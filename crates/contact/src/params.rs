@@ -6,6 +6,8 @@
 
 use std::f64::consts::PI;
 
+use entrain_base::search::{Bisection, bisect};
+
 use crate::error::{ContactError, Result, non_negative, positive, within};
 use crate::tension::Tension;
 
@@ -165,15 +167,9 @@ pub fn linear_damping_ratio(e: f64, tension: Tension) -> Result<f64> {
                 return Ok(0.0);
             }
             // e(β) falls monotonically from 1 at β = 0 to exp(−2) at β = 1.
-            let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-            for _ in 0..80 {
-                let mid = 0.5 * (lo + hi);
-                if linear_restitution(mid, tension)? > e {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
+            let (lo, hi) = bisect(0.0, 1.0, &Bisection::halvings(80), |beta| {
+                Ok::<_, ContactError>(linear_restitution(beta, tension)? > e)
+            })?;
             Ok(0.5 * (lo + hi))
         }
     }

@@ -93,24 +93,3 @@ pub fn locate_error(
         message: message.into(),
     }
 }
-
-/// The rolling model of a placement's start pocket under the scenario's density and gravity.
-pub fn pivot_of(placement: &Placement, density: f64, gravity: f64) -> Result<Pivot, RunnerError> {
-    // TEMP(merge): Placement::pivot(density, gravity) once the bed crate takes gravity.
-    let pivot = placement.pivot(density)?;
-    if (pivot.gravity - gravity).abs() > 1e-12 {
-        let sphere = |center, radius| entrain_pivot::Sphere { center, radius };
-        let pocket = entrain_pivot::Pocket {
-            grain: sphere(placement.pocket.rest, 0.5 * placement.grain_diameter()),
-            supports: [0, 1, 2]
-                .map(|m| sphere(placement.pocket.centres[m], placement.pocket.radii[m])),
-        };
-        let setting = entrain_pivot::Setting {
-            flow: placement.flow,
-            gravity: glam::DVec3::new(0.0, 0.0, -gravity),
-            ..entrain_pivot::Setting::horizontal(0.0, density)?
-        };
-        return Ok(Pivot::from_pocket(&pocket, &setting)?);
-    }
-    Ok(pivot)
-}

@@ -65,6 +65,27 @@ pub fn with_scene<U: SceneUser>(
     law.build(Visit { ctx, control, user })?
 }
 
+/// Builds and settles the scene as [`with_scene`] does and hands it to `f` as a model: for
+/// studies that only ask it "given this pulse, what happened?".
+pub fn with_response<R>(
+    ctx: &Context,
+    law: &LawSpec,
+    control: &Control,
+    f: impl FnOnce(&dyn Response) -> Result<R, RunnerError>,
+) -> Result<R, RunnerError> {
+    with_scene(ctx, law, control, AsResponse(f))
+}
+
+struct AsResponse<F>(F);
+
+impl<R, F: FnOnce(&dyn Response) -> Result<R, RunnerError>> SceneUser for AsResponse<F> {
+    type Output = R;
+
+    fn with<L: ContactLaw>(self, scene: DemScene<L>) -> Result<R, RunnerError> {
+        (self.0)(&scene)
+    }
+}
+
 /// Builds and settles the DEM scene of a scenario with `law` and `control`.
 pub fn build<L: ContactLaw>(
     law: L,

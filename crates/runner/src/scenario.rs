@@ -11,7 +11,7 @@ use entrain_pivot::Shape;
 use serde::{Deserialize, Serialize};
 
 use crate::RunnerError;
-use crate::context::{Context, Control, locate_error, pivot_of};
+use crate::context::{Context, Control, locate_error};
 use crate::studies::Study;
 use crate::units::Units;
 
@@ -137,7 +137,7 @@ pub fn load(path: &Path) -> Result<Loaded, RunnerError> {
         ));
     };
     common(&scenario, path, &text)?;
-    let pivot = pivot_of(placement, scenario.density, scenario.gravity)?;
+    let pivot = placement.pivot(scenario.density, scenario.gravity)?;
     let context = Context {
         file: PathBuf::from(path),
         text,

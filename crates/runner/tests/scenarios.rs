@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use entrain_runner::RunnerError;
 use entrain_runner::run::{RunOptions, run};
-use entrain_runner::scenario::load;
+use entrain_runner::scenario::{Loaded, load};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -36,6 +36,15 @@ fn scenario_with(dir: &Path, fields: &str, studies: &str) -> PathBuf {
     let path = dir.join("small.ron");
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// Loads and runs a scenario into `dir/out` on `threads` threads; its loaded form and rows.
+fn run_in(dir: &Path, scenario: &Path, threads: usize) -> (Loaded, Vec<Row>) {
+    let loaded = load(scenario).unwrap();
+    let out = dir.join("out");
+    run(&loaded, &options(&out, threads)).unwrap();
+    let rows = read_rows(&out);
+    (loaded, rows)
 }
 
 fn options(out: &Path, threads: usize) -> RunOptions {
@@ -240,10 +249,7 @@ fn the_smallest_force_for_a_duration_matches_the_exact_model() {
         &dir,
         "        Threshold((name: \"f\", engines: [Dem, Pivot, ClosedForm], levels: [Crest],\n            t_norm: [0.05, 0.2], tolerance: 1e-3)),",
     );
-    let loaded = load(&p).unwrap();
-    let out = dir.join("out");
-    run(&loaded, &options(&out, 2)).unwrap();
-    let rows = read_rows(&out);
+    let (_, rows) = run_in(&dir, &p, 2);
     assert_eq!(rows.len(), 6);
     for d in rows.iter().filter(|r| r.engine() == "dem") {
         let p = rows
@@ -348,10 +354,7 @@ fn a_sweep_cell_over_the_crest_is_moved_whatever_its_lambda() {
         &dir,
         "        Sweep((name: \"grid\", engine: Dem, f_over_w: [1.0, 2.0], t_norm: [0.2, 0.5])),",
     );
-    let loaded = load(&p).unwrap();
-    let out = dir.join("out");
-    run(&loaded, &options(&out, 2)).unwrap();
-    let rows = read_rows(&out);
+    let (_, rows) = run_in(&dir, &p, 2);
     assert_eq!(rows.len(), 4);
     let mut below_one = 0;
     for r in &rows {
@@ -382,10 +385,7 @@ fn the_normalised_impulse_is_the_integral_of_the_pulse() {
         "pulse: HalfSine,",
         "        Threshold((name: \"t\", engines: [Pivot], levels: [Crest], f_over_w: [2.0, 5.0])),",
     );
-    let loaded = load(&p).unwrap();
-    let out = dir.join("out");
-    run(&loaded, &options(&out, 1)).unwrap();
-    let rows = read_rows(&out);
+    let (loaded, rows) = run_in(&dir, &p, 1);
     assert_eq!(rows.len(), 2);
     let pivot = loaded.context.pivot;
     for r in &rows {
@@ -432,10 +432,7 @@ fn the_closed_form_with_another_pulse_is_refused_by_check() {
         "pulse: Triangular(peak_at: 0.3),",
         "        Theory((name: \"curves\", lambdas: [1.0], f_over_w: (0.5, 5.0, 3))),",
     );
-    let loaded = load(&p).unwrap();
-    let out = dir.join("out");
-    run(&loaded, &options(&out, 1)).unwrap();
-    let rows = read_rows(&out);
+    let (_, rows) = run_in(&dir, &p, 1);
     assert_eq!(rows.len(), 3);
     assert!(
         rows.iter()

@@ -40,7 +40,7 @@ pub fn scaled_scene(s: f64, k: f64, mu: f64, step: TimeStep) -> Scene {
         link.distance *= s;
         link.rest *= s;
     }
-    let pivot = placement.pivot(DENSITY).unwrap();
+    let pivot = placement.pivot(DENSITY, 9.81).unwrap();
     let law: LinearCoulomb = Law::new(
         LinearNormal::new(k, 0.5, Tension::Allowed).unwrap(),
         LinearTangential::new(k, mu, 0.5, true).unwrap(),

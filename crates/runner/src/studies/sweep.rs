@@ -4,13 +4,12 @@
 
 use std::time::Instant;
 
-use entrain_contact::ContactLaw;
 use serde::{Deserialize, Serialize};
 
 use super::{Output, StudySpec, above_static, positive, require};
 use crate::RunnerError;
 use crate::context::Context;
-use crate::dem::{DemScene, SceneUser, with_scene};
+use crate::dem::with_response;
 use crate::level::Engine;
 use crate::response::{Exact, Response};
 use crate::results::{Id, Kind, Measured, Observed, Row};
@@ -54,36 +53,15 @@ impl StudySpec for SweepSpec {
 
     fn run(&self, ctx: &Context, sink: &Sink) -> Result<Output, RunnerError> {
         let rows = match self.engine {
-            Engine::Dem => with_scene(
-                ctx,
-                &ctx.law,
-                &ctx.control,
-                WithDem {
-                    spec: self,
-                    ctx,
-                    sink,
-                },
-            )?,
+            Engine::Dem => with_response(ctx, &ctx.law, &ctx.control, |scene| {
+                self.cells(ctx, sink, scene)
+            })?,
             _ => self.cells(ctx, sink, &Exact { pivot: &ctx.pivot })?,
         };
         Ok(Output {
             rows,
             ..Output::default()
         })
-    }
-}
-
-struct WithDem<'a> {
-    spec: &'a SweepSpec,
-    ctx: &'a Context,
-    sink: &'a Sink,
-}
-
-impl SceneUser for WithDem<'_> {
-    type Output = Vec<Row>;
-
-    fn with<L: ContactLaw>(self, scene: DemScene<L>) -> Result<Vec<Row>, RunnerError> {
-        self.spec.cells(self.ctx, self.sink, &scene)
     }
 }
 

@@ -5,13 +5,12 @@
 
 use std::time::Instant;
 
-use entrain_contact::ContactLaw;
 use serde::{Deserialize, Serialize};
 
 use super::{Output, StudySpec, above_static, positive, require};
 use crate::RunnerError;
 use crate::context::Context;
-use crate::dem::{DemScene, SceneUser, with_scene};
+use crate::dem::with_response;
 use crate::level::{Engine, Level};
 use crate::response::{Closed, Exact, Given, Response};
 use crate::results::{Id, Kind, Measured, Row};
@@ -132,16 +131,9 @@ impl StudySpec for ThresholdSpec {
 
     fn run(&self, ctx: &Context, sink: &Sink) -> Result<Output, RunnerError> {
         let rows = if self.engines.contains(&Engine::Dem) {
-            with_scene(
-                ctx,
-                &ctx.law,
-                &ctx.control,
-                WithDem {
-                    spec: self,
-                    ctx,
-                    sink,
-                },
-            )?
+            with_response(ctx, &ctx.law, &ctx.control, |scene| {
+                self.points(ctx, sink, Some(scene))
+            })?
         } else {
             self.points(ctx, sink, None)?
         };
@@ -149,20 +141,6 @@ impl StudySpec for ThresholdSpec {
             rows,
             ..Output::default()
         })
-    }
-}
-
-struct WithDem<'a> {
-    spec: &'a ThresholdSpec,
-    ctx: &'a Context,
-    sink: &'a Sink,
-}
-
-impl SceneUser for WithDem<'_> {
-    type Output = Vec<Row>;
-
-    fn with<L: ContactLaw>(self, scene: DemScene<L>) -> Result<Vec<Row>, RunnerError> {
-        self.spec.points(self.ctx, self.sink, Some(&scene))
     }
 }
 

@@ -163,16 +163,15 @@ fn check_range(
     hi: f64,
     open_lo: bool,
 ) -> Result<(), Invalid> {
-    let ok = value.is_finite() && (if open_lo { value > lo } else { value >= lo }) && value <= hi;
-    if ok {
-        Ok(())
-    } else {
-        let bracket = if open_lo { "(" } else { "[" };
-        Err((
-            field,
-            format!("must be finite and in {bracket}{lo:e}, {hi:e}], got {value}"),
-        ))
-    }
+    let bracket = if open_lo { "(" } else { "[" };
+    entrain_base::check::within(value, (lo, hi), (open_lo, false), "")
+        .map(|_| ())
+        .map_err(|_| {
+            (
+                field,
+                format!("must be finite and in {bracket}{lo:e}, {hi:e}], got {value}"),
+            )
+        })
 }
 
 fn check_list(

@@ -10,7 +10,7 @@ fn paper_pivot() -> Pivot {
         "/../../scenarios/beds/paper.ron"
     );
     let bed = entrain_bed::load(path).unwrap();
-    bed.placement.unwrap().pivot(7850.0).unwrap()
+    bed.placement.unwrap().pivot(7850.0, 9.81).unwrap()
 }
 
 /// A fresh output folder for one test.
