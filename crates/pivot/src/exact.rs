@@ -4,7 +4,7 @@
 
 mod step;
 
-use entrain_base::search::{Bisection, bisect, brent_root, grow_up};
+use entrain_base::search::{Bisection, bisect, brent_root, grow_down, grow_up};
 
 use crate::error::{PivotError, Result, positive};
 use crate::forcing::{Forcing, Shape};
@@ -376,17 +376,16 @@ pub fn critical_duration(
         .map_err(PivotError::searching("duration"))?;
     if lo == 0.0 {
         // Down from far below the upper end, which stays where it is: Brent then starts from the
-        // whole bracket, not from the last halving (as `grow_down` would leave it).
-        lo = hi * 1e-6;
-        while g(lo)? > 0.0 {
-            lo *= 0.5;
-            if lo < 1e-300 {
-                return Err(PivotError::NoBracket {
-                    what: "duration",
-                    lo,
-                    hi,
-                });
-            }
+        // whole bracket, not from the last halving (the upper end `grow_down` gives is dropped).
+        let below = |t: f64| -> Result<bool> { Ok(g(t)? <= 0.0) };
+        (lo, _, _) = grow_down(hi * 1e-6, hi, 2.0, 2100, below)
+            .map_err(PivotError::searching("duration"))?;
+        if lo < 1e-300 {
+            return Err(PivotError::NoBracket {
+                what: "duration",
+                lo,
+                hi,
+            });
         }
     }
     brent_root(g, lo, hi, rtol).map_err(PivotError::searching("root"))
