@@ -46,6 +46,55 @@ impl<S: Copy> Default for PairList<S> {
     }
 }
 
+/// The cells of a rebuild: a uniform grid over the bodies' bounding box.
+struct Cells {
+    lo: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+}
+
+impl Cells {
+    /// Cells of 2 r_max + skin, coarsened until there are at most ~2n of them: bodies spread far
+    /// apart would make a fine grid huge.
+    fn around(position: &[DVec3], radius: &[f64], skin: f64) -> Self {
+        let r_max = radius.iter().fold(0.0_f64, |m, &r| m.max(r));
+        let mut cell = 2.0 * r_max + skin;
+        let (mut lo, mut hi) = (position[0], position[0]);
+        for p in position {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let dims_for = |cell: f64| {
+            let e = (hi - lo) / cell;
+            [e.x as usize + 1, e.y as usize + 1, e.z as usize + 1]
+        };
+        let mut dims = dims_for(cell);
+        let n = position.len();
+        while (dims[0] as u128) * (dims[1] as u128) * (dims[2] as u128) > 2 * n as u128 + 64 {
+            cell *= 1.5;
+            dims = dims_for(cell);
+        }
+        Self { lo, cell, dims }
+    }
+
+    fn coord(&self, p: DVec3) -> [usize; 3] {
+        let q = (p - self.lo) / self.cell;
+        [
+            (q.x as usize).min(self.dims[0] - 1),
+            (q.y as usize).min(self.dims[1] - 1),
+            (q.z as usize).min(self.dims[2] - 1),
+        ]
+    }
+
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    fn count(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+}
+
 impl<S: Copy> PairList<S> {
     /// Marks the list for a rebuild at the next check (its reach has changed).
     pub fn invalidate(&mut self) {
@@ -73,89 +122,71 @@ impl<S: Copy> PairList<S> {
         self.listed_at.extend_from_slice(position);
         self.fresh.clear();
         if n >= 2 {
-            let r_max = radius.iter().fold(0.0_f64, |m, &r| m.max(r));
-            let mut cell = 2.0 * r_max + skin;
-            let (mut lo, mut hi) = (position[0], position[0]);
-            for p in position {
-                lo = lo.min(*p);
-                hi = hi.max(*p);
-            }
-            // Bodies spread far apart would make a fine grid huge: coarsen it to ~2n cells.
-            let dims_for = |cell: f64| {
-                let e = (hi - lo) / cell;
-                [e.x as usize + 1, e.y as usize + 1, e.z as usize + 1]
-            };
-            let mut dims = dims_for(cell);
-            while (dims[0] as u128) * (dims[1] as u128) * (dims[2] as u128) > 2 * n as u128 + 64 {
-                cell *= 1.5;
-                dims = dims_for(cell);
-            }
-            let coord = |p: DVec3| {
-                let q = (p - lo) / cell;
-                [
-                    (q.x as usize).min(dims[0] - 1),
-                    (q.y as usize).min(dims[1] - 1),
-                    (q.z as usize).min(dims[2] - 1),
-                ]
-            };
-            let flat = |c: [usize; 3]| (c[2] * dims[1] + c[1]) * dims[0] + c[0];
-            let n_cells = dims[0] * dims[1] * dims[2];
-            self.starts.clear();
-            self.starts.resize(n_cells + 1, 0);
-            self.cell_of.clear();
-            for p in position {
-                let k = flat(coord(*p));
-                self.cell_of.push(k as u32);
-                self.starts[k + 1] += 1;
-            }
-            for k in 1..=n_cells {
-                self.starts[k] += self.starts[k - 1];
-            }
-            self.items.clear();
-            self.items.resize(n, 0);
-            {
-                // Counting sort, bodies in index order inside each cell.
-                let mut fill: Vec<u32> = self.starts[..n_cells].to_vec();
-                for (i, &k) in self.cell_of.iter().enumerate() {
-                    self.items[fill[k as usize] as usize] = i as u32;
-                    fill[k as usize] += 1;
-                }
-            }
-            for i in 0..n {
-                let c = coord(position[i]);
-                for dz in -1i64..=1 {
-                    for dy in -1i64..=1 {
-                        for dx in -1i64..=1 {
-                            let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
-                            if x < 0
-                                || y < 0
-                                || z < 0
-                                || x >= dims[0] as i64
-                                || y >= dims[1] as i64
-                                || z >= dims[2] as i64
-                            {
+            let cells = Cells::around(position, radius, skin);
+            self.bin(&cells, position);
+            self.scan(&cells, position, radius, skin);
+            self.fresh.sort_unstable();
+        }
+        self.carry_histories();
+        self.index_bodies(n);
+    }
+
+    /// Counting sort of the bodies into the cells, in index order inside each cell.
+    fn bin(&mut self, cells: &Cells, position: &[DVec3]) {
+        let n_cells = cells.count();
+        self.starts.clear();
+        self.starts.resize(n_cells + 1, 0);
+        self.cell_of.clear();
+        for p in position {
+            let k = cells.flat(cells.coord(*p));
+            self.cell_of.push(k as u32);
+            self.starts[k + 1] += 1;
+        }
+        for k in 1..=n_cells {
+            self.starts[k] += self.starts[k - 1];
+        }
+        self.items.clear();
+        self.items.resize(position.len(), 0);
+        let mut fill: Vec<u32> = self.starts[..n_cells].to_vec();
+        for (i, &k) in self.cell_of.iter().enumerate() {
+            self.items[fill[k as usize] as usize] = i as u32;
+            fill[k as usize] += 1;
+        }
+    }
+
+    /// Every pair within reach, from each body's cell and its 26 neighbours, into `fresh`.
+    fn scan(&mut self, cells: &Cells, position: &[DVec3], radius: &[f64], skin: f64) {
+        let dims = cells.dims.map(|d| d as i64);
+        for i in 0..position.len() {
+            let c = cells.coord(position[i]);
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
+                        if x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2] {
+                            continue;
+                        }
+                        let k = cells.flat([x as usize, y as usize, z as usize]);
+                        let (a, b) = (self.starts[k] as usize, self.starts[k + 1] as usize);
+                        for &j in &self.items[a..b] {
+                            let j = j as usize;
+                            if j <= i {
                                 continue;
                             }
-                            let k = flat([x as usize, y as usize, z as usize]);
-                            let (a, b) = (self.starts[k] as usize, self.starts[k + 1] as usize);
-                            for &j in &self.items[a..b] {
-                                let j = j as usize;
-                                if j <= i {
-                                    continue;
-                                }
-                                let reach = radius[i] + radius[j] + skin;
-                                if (position[j] - position[i]).length_squared() < reach * reach {
-                                    self.fresh.push([i as u32, j as u32]);
-                                }
+                            let reach = radius[i] + radius[j] + skin;
+                            if (position[j] - position[i]).length_squared() < reach * reach {
+                                self.fresh.push([i as u32, j as u32]);
                             }
                         }
                     }
                 }
             }
-            self.fresh.sort_unstable();
         }
-        // Carry the history of pairs listed before and after (both lists are sorted), and note
-        // the open pairs that are not listed any more.
+    }
+
+    /// Carries the history of pairs listed before and after (both lists are sorted), notes the
+    /// open pairs that are not listed any more, and makes the fresh list the list.
+    fn carry_histories(&mut self) {
         self.fresh_state.clear();
         self.dropped_open.clear();
         let mut old = 0;
@@ -181,7 +212,10 @@ impl<S: Copy> PairList<S> {
         }
         std::mem::swap(&mut self.pairs, &mut self.fresh);
         std::mem::swap(&mut self.state, &mut self.fresh_state);
-        // Each body's pairs, for a gather that any thread count sums in the same order.
+    }
+
+    /// Each body's pairs, for a gather that any thread count sums in the same order.
+    fn index_bodies(&mut self, n: usize) {
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
         for p in &self.pairs {
