@@ -28,12 +28,23 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+// The stages of a step, each with its state; `engine` holds them, `step` and `run` drive them.
+mod bed_contacts;
+mod bodies;
+mod contacts;
 pub mod control;
+mod energy;
 mod engine;
+mod forcing;
 pub mod grid;
-mod pairs;
+mod integrate;
+mod pair_contacts;
+mod parallel;
 pub mod record;
+mod run;
 pub mod scenes;
+mod step;
+mod step_limit;
 mod walls;
 
 use glam::DVec3;
@@ -41,7 +52,9 @@ use glam::DVec3;
 pub use control::{
     DEFAULT_SAFETY, Goal, Outcome, RunControl, Scheme, StepLimit, Stop, StopReason, TimeStep, Watch,
 };
-pub use engine::{EnergyAccount, Engine, ExternalForce};
+pub use energy::EnergyAccount;
+pub use engine::Engine;
+pub use forcing::ExternalForce;
 pub use grid::StaticGrid;
 pub use record::{ContactEvent, EnergySample, Partner, Recorders, Records, TrajectorySample};
 pub use walls::Wall;

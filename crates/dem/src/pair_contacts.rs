@@ -1,8 +1,15 @@
-//! Mobile–mobile neighbours: a Verlet pair list over a dynamic uniform grid, rebuilt only after
+//! Mobile–mobile contacts: a Verlet pair list over a dynamic uniform grid, rebuilt only after
 //! some body has drifted half the skin since the last build, with each pair's contact history
-//! carried over from one build to the next.
+//! carried over from one build to the next; the pair-force kernel, and the per-body gather that
+//! sums each body's pairs in one order whatever the thread count.
 
+use entrain_contact::{ContactLaw, Kinematics};
 use glam::DVec3;
+
+use crate::DemError;
+use crate::bodies::{Kin, Load};
+use crate::parallel;
+use crate::record::{ContactEvent, Partner};
 
 /// The candidate pairs (i < j, sorted), their contact history (`Some` while touching) and the
 /// positions they were listed at.
@@ -247,6 +254,190 @@ impl<S: Copy> PairList<S> {
             + self.fresh_state.capacity() * std::mem::size_of::<Option<S>>()
             + 4 * (self.offsets.capacity() + self.entries.capacity())
     }
+}
+
+/// What one mobile pair gives its two bodies in one evaluation (kept compact: one per pair).
+#[derive(Debug, Clone, Copy, Default)]
+struct PairOut {
+    force: DVec3,
+    torque1: DVec3,
+    torque2: DVec3,
+    viscous_force: DVec3,
+    viscous_torque1: DVec3,
+    viscous_torque2: DVec3,
+    slip: f64,
+    was: bool,
+    touching: bool,
+}
+
+/// Why a pair failed: its law refused it, or it overlapped too deep (the first body named).
+enum PairFailure {
+    Contact(entrain_contact::ContactError),
+    Overlap(usize),
+}
+
+impl From<entrain_contact::ContactError> for PairFailure {
+    fn from(e: entrain_contact::ContactError) -> Self {
+        PairFailure::Contact(e)
+    }
+}
+
+/// The mobile pairs: their list and what each gave at the last evaluation.
+#[derive(Debug, Clone)]
+pub(crate) struct PairContacts<S> {
+    pub list: PairList<S>,
+    out: Vec<PairOut>,
+}
+
+impl<S: Copy> Default for PairContacts<S> {
+    fn default() -> Self {
+        Self {
+            list: PairList::default(),
+            out: vec![],
+        }
+    }
+}
+
+impl<S: Copy + Default + Send + Sync> PairContacts<S> {
+    /// Heap bytes held by the list, its scratch and the per-pair outputs.
+    pub fn heap_bytes(&self) -> usize {
+        self.list.heap_bytes() + self.out.capacity() * std::mem::size_of::<PairOut>()
+    }
+
+    /// Every pair touching now, as (i, j, kinematics, history), in pair order; only those with
+    /// body `only` when given.
+    pub fn for_each_open(
+        &self,
+        kin: &Kin<'_>,
+        only: Option<usize>,
+        mut visit: impl FnMut(usize, usize, &Kinematics, &S),
+    ) {
+        for (p, s) in self.list.pairs.iter().zip(&self.list.state) {
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            if only.is_some_and(|b| b != i && b != j) {
+                continue;
+            }
+            if let Ok(Some(k)) = Kinematics::sphere_sphere(&kin.body(i), &kin.body(j)) {
+                visit(i, j, &k, &s.unwrap_or_default());
+            }
+        }
+    }
+
+    /// Evaluates every pair and adds what each gives to its two bodies' loads; the histories
+    /// advance by `advance` (s). With `events`, the pairs opened and closed are appended to it.
+    pub fn evaluate<L: ContactLaw<State = S>>(
+        &mut self,
+        law: &L,
+        kin: &Kin<'_>,
+        load: &mut [Load],
+        (time, dt, advance): (f64, f64, f64),
+        skin: f64,
+        events: Option<&mut Vec<ContactEvent>>,
+    ) -> Result<(), DemError> {
+        let list = &mut self.list;
+        if list.stale(kin.position(), 0.5 * skin) {
+            list.rebuild(kin.position(), kin.radius(), skin);
+        } else {
+            list.dropped_open.clear();
+        }
+        let m = list.pairs.len();
+        self.out.resize(m, PairOut::default());
+        let lanes = (&list.pairs, &mut list.state, &mut self.out);
+        parallel::try_for_each(m, 256, lanes, |_, (p, s, out)| {
+            pair(law, kin, advance, p, s, out)
+        })
+        .map_err(|f| match f {
+            PairFailure::Contact(e) => DemError::Contact(e),
+            PairFailure::Overlap(body) => DemError::Unstable {
+                body,
+                time,
+                what: "overlap beyond 10 % of a radius (with another mobile body)",
+                dt,
+            },
+        })?;
+        // Each body gathers its pairs in pair order: the same sums whatever the thread count.
+        let (out, offsets, entries) = (&self.out, &list.offsets, &list.entries);
+        parallel::for_each(load.len(), 256, load, |i, l| {
+            for &e in &entries[offsets[i] as usize..offsets[i + 1] as usize] {
+                let b = &out[(e >> 1) as usize];
+                if !b.touching {
+                    continue;
+                }
+                if e & 1 == 0 {
+                    l.force += b.force;
+                    l.torque += b.torque1;
+                    l.viscous_force += b.viscous_force;
+                    l.viscous_torque += b.viscous_torque1;
+                    l.slip += b.slip;
+                } else {
+                    l.force -= b.force;
+                    l.torque += b.torque2;
+                    l.viscous_force -= b.viscous_force;
+                    l.viscous_torque += b.viscous_torque2;
+                }
+            }
+        });
+        if let Some(log) = events {
+            self.note_events(time, log);
+        }
+        Ok(())
+    }
+
+    /// The pairs opened and closed at the last evaluation, each reported on its first body.
+    fn note_events(&self, time: f64, log: &mut Vec<ContactEvent>) {
+        let event = |p: &[u32; 2], opened| ContactEvent {
+            time,
+            body: p[0] as usize,
+            partner: Partner::Mobile(p[1]),
+            opened,
+        };
+        for p in &self.list.dropped_open {
+            log.push(event(p, false));
+        }
+        for (p, out) in self.list.pairs.iter().zip(&self.out) {
+            if out.was != out.touching {
+                log.push(event(p, out.touching));
+            }
+        }
+    }
+}
+
+/// One mobile pair: its contact, if any, with its history.
+#[inline(always)]
+fn pair<L: ContactLaw>(
+    law: &L,
+    kin: &Kin<'_>,
+    advance: f64,
+    p: &[u32; 2],
+    s: &mut Option<L::State>,
+    out: &mut PairOut,
+) -> Result<(), PairFailure> {
+    let a = kin.body(p[0] as usize);
+    let b = kin.body(p[1] as usize);
+    out.was = s.is_some();
+    out.touching = false;
+    let k = Kinematics::sphere_sphere(&a, &b)?;
+    let Some(k) = k else {
+        *s = None;
+        return Ok(());
+    };
+    if k.overlap > 0.1 * a.radius.min(b.radius) {
+        return Err(PairFailure::Overlap(p[0] as usize));
+    }
+    let state = s.get_or_insert_with(L::State::default);
+    let c = law.evaluate(&k, state, advance);
+    *out = PairOut {
+        force: c.force,
+        torque1: c.torque1,
+        torque2: c.torque2,
+        viscous_force: c.viscous_force,
+        viscous_torque1: c.viscous_torque1,
+        viscous_torque2: c.viscous_torque2,
+        slip: c.dissipation.slip(),
+        was: out.was,
+        touching: true,
+    };
+    Ok(())
 }
 
 #[cfg(test)]

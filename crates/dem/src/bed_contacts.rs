@@ -1,0 +1,401 @@
+//! Contacts of the mobile bodies with the fixed bed and the walls: per-body Verlet candidate
+//! lists made from the static grid, and the per-body kernel that evaluates them.
+
+use entrain_contact::{Body, ContactLaw, Kinematics, Probe, Touch};
+use glam::DVec3;
+
+use crate::bodies::{Kin, Load};
+use crate::parallel;
+use crate::record::{ContactEvent, Partner};
+use crate::{DemError, FixedSpheres, Wall};
+
+/// Contact keys at or above this tag are walls (fixed sphere indices stay below 2³¹).
+const WALL_TAG: u32 = 1 << 31;
+/// Fixed-sphere candidates whose touches are found in one pass before their laws run.
+const CHUNK: usize = 4;
+
+/// A fixed sphere within reach + skin of a body, copied next to the history of their contact so
+/// the step reads one contiguous record per candidate (no index into the bed, no history search).
+#[derive(Debug, Clone, Copy)]
+struct Near<S> {
+    centre: DVec3,
+    radius: f64,
+    /// Index in the bed.
+    index: u32,
+    /// Whether the pair touched at the last evaluation, i.e. `state` is a live history.
+    open: bool,
+    state: S,
+}
+
+impl<S: Copy + Default> Near<S> {
+    /// The history of the contact: the stored one while open, a fresh one otherwise.
+    fn live(&self) -> S {
+        if self.open { self.state } else { S::default() }
+    }
+}
+
+/// One body's contacts with the fixed bed and the walls.
+#[derive(Debug, Clone, Default)]
+struct BodyContacts<S> {
+    /// Fixed spheres within reach + skin, with their contact histories.
+    near: Vec<Near<S>>,
+    /// Where the list was made.
+    listed_at: DVec3,
+    /// History of open wall contacts (key: WALL_TAG | wall).
+    walls: Vec<(u32, S)>,
+    /// Keys touching at the last evaluation (kept only while contact events are recorded).
+    touching: Vec<u32>,
+    /// Scratch for the keys touching now.
+    now: Vec<u32>,
+    /// Events of the last evaluation, drained in body order.
+    events: Vec<(u32, bool)>,
+}
+
+impl<S: Copy + Default> BodyContacts<S> {
+    /// The history of the contact with wall `w`, a fresh one when it is not open.
+    fn wall_state(&self, w: usize) -> S {
+        let key = WALL_TAG | w as u32;
+        self.walls
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or_else(S::default, |(_, s)| *s)
+    }
+
+    /// Open contacts that carry history.
+    fn open_with_history(&self) -> usize {
+        self.near.iter().filter(|n| n.open).count() + self.walls.len()
+    }
+}
+
+/// The bed, the walls and every mobile body's contacts with them.
+#[derive(Debug, Clone)]
+pub(crate) struct BedContacts<S> {
+    pub bed: FixedSpheres,
+    pub walls: Vec<Wall>,
+    /// Per mobile body.
+    lists: Vec<BodyContacts<S>>,
+}
+
+/// What one evaluation of the bed contacts needs to read.
+struct Scene<'a, L> {
+    law: &'a L,
+    bed: &'a FixedSpheres,
+    walls: &'a [Wall],
+    dt: f64,
+    /// The step the contact histories advance by: dt, or 0 on a re-evaluation.
+    advance: f64,
+    time: f64,
+    skin: f64,
+    events: bool,
+}
+
+impl<S: Copy + Default + Send + Sync> BedContacts<S> {
+    pub fn new(bed: FixedSpheres) -> Self {
+        Self {
+            bed,
+            walls: vec![],
+            lists: vec![],
+        }
+    }
+
+    /// Room for one more mobile body, listed at its first evaluation.
+    pub fn push_body(&mut self) {
+        self.lists.push(BodyContacts {
+            listed_at: DVec3::splat(f64::INFINITY),
+            ..BodyContacts::default()
+        });
+    }
+
+    /// Has every candidate list redone at the next evaluation (the reach has changed).
+    pub fn invalidate(&mut self) {
+        for c in &mut self.lists {
+            c.listed_at = DVec3::splat(f64::INFINITY);
+        }
+    }
+
+    /// Length of body i's candidate list.
+    pub fn candidates(&self, i: usize) -> usize {
+        self.lists[i].near.len()
+    }
+
+    /// Open contacts of body i that carry history.
+    pub fn open_with_history(&self, i: usize) -> usize {
+        self.lists[i].open_with_history()
+    }
+
+    /// Bytes of one candidate record.
+    pub fn bytes_per_candidate() -> usize {
+        std::mem::size_of::<Near<S>>()
+    }
+
+    /// Heap bytes held by the lists and histories.
+    pub fn heap_bytes(&self) -> usize {
+        let lists: usize = self
+            .lists
+            .iter()
+            .map(|c| {
+                c.near.capacity() * std::mem::size_of::<Near<S>>()
+                    + c.walls.capacity() * std::mem::size_of::<(u32, S)>()
+                    + 4 * (c.touching.capacity() + c.now.capacity())
+                    + c.events.capacity() * 8
+            })
+            .sum();
+        self.lists.capacity() * std::mem::size_of::<BodyContacts<S>>() + lists
+    }
+
+    /// Every contact of body i (at `a`) open now, with its history: candidates, then walls.
+    pub fn for_each_open_of(&self, i: usize, a: &Body, mut visit: impl FnMut(&Kinematics, &S)) {
+        let c = &self.lists[i];
+        for n in &c.near {
+            if let Ok(Some(kin)) = Kinematics::sphere_fixed(a, n.centre, n.radius) {
+                visit(&kin, &n.live());
+            }
+        }
+        for (w, wall) in self.walls.iter().enumerate() {
+            if let Ok(Some(kin)) = wall.contact(a) {
+                visit(&kin, &c.wall_state(w));
+            }
+        }
+    }
+
+    /// Evaluates every body against the bed and the walls, writing its loads afresh; the
+    /// histories advance by `advance` (s). With `events`, the contacts opened and closed are
+    /// appended to it, bodies in index order. An error names the lowest body that failed.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn evaluate<L: ContactLaw<State = S>>(
+        &mut self,
+        law: &L,
+        kin: &Kin<'_>,
+        load: &mut [Load],
+        (time, dt, advance): (f64, f64, f64),
+        skin: f64,
+        track: bool,
+        events: Option<&mut Vec<ContactEvent>>,
+    ) -> Result<(), DemError> {
+        let scene = Scene {
+            law,
+            bed: &self.bed,
+            walls: &self.walls,
+            dt,
+            advance,
+            time,
+            skin,
+            events: events.is_some(),
+        };
+        let n = self.lists.len();
+        parallel::try_for_each(n, 64, (&mut self.lists, load), |i, (c, l)| {
+            let a = kin.body(i);
+            // Chosen here, outside the contact loops: two copies of the kernel, each lean.
+            if track {
+                body_against_bed::<L, true>(&scene, i, &a, c, l)
+            } else {
+                body_against_bed::<L, false>(&scene, i, &a, c, l)
+            }
+        })?;
+        if let Some(log) = events {
+            for (i, c) in self.lists.iter_mut().enumerate() {
+                for (key, opened) in c.events.drain(..) {
+                    let partner = if key >= WALL_TAG {
+                        Partner::Wall(key - WALL_TAG)
+                    } else {
+                        Partner::Fixed(key)
+                    };
+                    log.push(ContactEvent {
+                        time,
+                        body: i,
+                        partner,
+                        opened,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Makes a body's candidate list afresh from the static grid, carrying the histories of the
+/// contacts that are open (their partners are within reach, so they are listed again).
+#[cold]
+#[inline(never)]
+fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L::State>) {
+    let reach = a.radius + scene.bed.max_radius + scene.skin;
+    let (centres, radii) = (&scene.bed.centres, &scene.bed.radii);
+    let old = std::mem::take(&mut c.near);
+    let list = &mut c.near;
+    scene.bed.grid.for_each_near(a.position, reach, |j| {
+        let (centre, radius) = (centres[j as usize], radii[j as usize]);
+        let r = a.radius + radius + scene.skin;
+        if (centre - a.position).length_squared() < r * r {
+            let kept = old.iter().find(|n| n.open && n.index == j);
+            list.push(Near {
+                centre,
+                radius,
+                index: j,
+                open: kept.is_some(),
+                state: kept.map(|n| n.state).unwrap_or_default(),
+            });
+        }
+    });
+    c.listed_at = a.position;
+}
+
+/// One body against the fixed bed and the walls: refresh the candidates if it has drifted half
+/// the skin, evaluate every touching pair with its history, note events when asked.
+#[inline(always)]
+fn body_against_bed<L: ContactLaw, const TRACK: bool>(
+    scene: &Scene<'_, L>,
+    i: usize,
+    a: &Body,
+    c: &mut BodyContacts<L::State>,
+    load: &mut Load,
+) -> Result<(), DemError> {
+    if a.inv_mass == 0.0 {
+        // An infinite mass (infinite density) is no mobile body: refused as the general
+        // sphere–sphere contact refuses two fixed bodies.
+        return Err(entrain_contact::ContactError::BothFixed.into());
+    }
+    let half = 0.5 * scene.skin;
+    if (a.position - c.listed_at).length_squared() > half * half {
+        relist(scene, a, c);
+    }
+    // Summed in locals and stored once: through `load` every term would be a load and a store.
+    let mut acc = Load::default();
+    if scene.events {
+        c.now.clear();
+    }
+    fixed_spheres::<L, TRACK>(scene, i, a, c, &mut acc)?;
+    walls::<L, TRACK>(scene, i, a, c, &mut acc)?;
+    *load = acc;
+    if scene.events {
+        note_events(c);
+    }
+    Ok(())
+}
+
+/// The overlap beyond which a step is taken to have gone unstable.
+fn too_deep(scene: &Scene<'_, impl ContactLaw>, i: usize) -> DemError {
+    DemError::Unstable {
+        body: i,
+        time: scene.time,
+        what: "overlap beyond 10 % of a radius",
+        dt: scene.dt,
+    }
+}
+
+/// The candidates of [`body_against_bed`].
+#[inline(always)]
+fn fixed_spheres<L: ContactLaw, const TRACK: bool>(
+    scene: &Scene<'_, L>,
+    i: usize,
+    a: &Body,
+    c: &mut BodyContacts<L::State>,
+    acc: &mut Load,
+) -> Result<(), DemError> {
+    // Two passes per chunk of candidates: first every touch (a square root and a division
+    // each, whose latencies then overlap), then the laws. In one pass each contact waits on its
+    // own square root before the next can start: 8 % slower (`examples/pocket_steps.rs`).
+    for chunk in c.near.chunks_mut(CHUNK) {
+        let mut touch = [Touch::default(); CHUNK];
+        let mut touching = [false; CHUNK];
+        let (mut coincident, mut deep) = (false, false);
+        for (k, n) in chunk.iter().enumerate() {
+            let probe = Probe::spheres(a.position, a.radius, n.centre, n.radius);
+            touch[k] = probe.touch;
+            touching[k] = probe.touching();
+            coincident |= probe.coincident();
+            deep |= touching[k] && probe.touch.overlap > 0.1 * a.radius.min(n.radius);
+        }
+        if coincident {
+            return Err(entrain_contact::ContactError::CoincidentCentres.into());
+        }
+        if deep {
+            return Err(too_deep(scene, i));
+        }
+        for (k, n) in chunk.iter_mut().enumerate() {
+            if !touching[k] {
+                // Closed (or never open): the history is dropped, so a new contact starts afresh.
+                n.open = false;
+                continue;
+            }
+            let kin = Kinematics::sphere_fixed_at(a, n.radius, &touch[k]);
+            if !n.open {
+                n.state = L::State::default();
+                n.open = true;
+            }
+            let out = scene.law.evaluate(&kin, &mut n.state, scene.advance);
+            acc.add::<TRACK>(&out);
+            if scene.events {
+                c.now.push(n.index);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The walls of [`body_against_bed`].
+#[inline(always)]
+fn walls<L: ContactLaw, const TRACK: bool>(
+    scene: &Scene<'_, L>,
+    i: usize,
+    a: &Body,
+    c: &mut BodyContacts<L::State>,
+    acc: &mut Load,
+) -> Result<(), DemError> {
+    for (w, wall) in scene.walls.iter().enumerate() {
+        let key = WALL_TAG | w as u32;
+        let Some(kin) = wall.contact(a)? else {
+            if L::HAS_HISTORY
+                && let Some(slot) = c.walls.iter().position(|(k, _)| *k == key)
+            {
+                c.walls.swap_remove(slot);
+            }
+            continue;
+        };
+        if kin.overlap > 0.1 * kin.radius1.min(kin.radius2) {
+            return Err(too_deep(scene, i));
+        }
+        let out = if L::HAS_HISTORY {
+            let slot = match c.walls.iter().position(|(k, _)| *k == key) {
+                Some(s) => s,
+                None => {
+                    c.walls.push((key, L::State::default()));
+                    c.walls.len() - 1
+                }
+            };
+            scene
+                .law
+                .evaluate(&kin, &mut c.walls[slot].1, scene.advance)
+        } else {
+            let mut s = L::State::default();
+            scene.law.evaluate(&kin, &mut s, scene.advance)
+        };
+        acc.add::<TRACK>(&out);
+        if scene.events {
+            c.now.push(key);
+        }
+    }
+    Ok(())
+}
+
+/// The events of one evaluation: the keys touching now against those touching before, both
+/// sorted.
+#[inline(always)]
+fn note_events<S>(c: &mut BodyContacts<S>) {
+    c.now.sort_unstable();
+    let (mut x, mut y) = (0, 0);
+    let (old, now) = (&c.touching, &c.now);
+    while x < old.len() || y < now.len() {
+        if y == now.len() || (x < old.len() && old[x] < now[y]) {
+            c.events.push((old[x], false));
+            x += 1;
+        } else if x == old.len() || now[y] < old[x] {
+            c.events.push((now[y], true));
+            y += 1;
+        } else {
+            x += 1;
+            y += 1;
+        }
+    }
+    std::mem::swap(&mut c.touching, &mut c.now);
+}

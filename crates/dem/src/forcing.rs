@@ -1,0 +1,88 @@
+//! External forces: force histories on given bodies, applied as their mean over the interval a
+//! kick stands for.
+
+use entrain_pivot::Forcing as History;
+use glam::DVec3;
+
+use crate::bodies::Load;
+use crate::control::Scheme;
+
+/// An external force on one body: a direction and a force history (N) along it.
+#[derive(Debug, Clone)]
+pub struct ExternalForce {
+    /// The body it acts on.
+    pub body: usize,
+    /// Unit direction.
+    pub direction: DVec3,
+    /// F(t) along the direction; `t` counts from `start`.
+    pub history: History,
+    /// When the history starts (s).
+    pub start: f64,
+}
+
+impl ExternalForce {
+    /// When the force is over for good (s, engine time).
+    pub fn end(&self) -> f64 {
+        self.start + self.history.end()
+    }
+}
+
+/// The external forces and, per body, their sum at the last evaluation.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Forcing {
+    pub forces: Vec<ExternalForce>,
+    /// Per body (N): what the energy account charges the drift with.
+    pub external: Vec<DVec3>,
+}
+
+impl Forcing {
+    pub fn push_body(&mut self) {
+        self.external.push(DVec3::ZERO);
+    }
+
+    pub fn clear(&mut self) {
+        self.forces.clear();
+        self.external.iter_mut().for_each(|e| *e = DVec3::ZERO);
+    }
+
+    /// When the last force ends (s; −∞ without any).
+    pub fn end(&self) -> f64 {
+        self.forces
+            .iter()
+            .map(ExternalForce::end)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Adds the forces at `time` to the loads. `fresh`: a re-evaluation, whose kick covers only
+    /// the half step ahead.
+    #[inline(always)]
+    pub fn apply(&mut self, time: f64, dt: f64, scheme: Scheme, fresh: bool, load: &mut [Load]) {
+        if self.forces.is_empty() {
+            return;
+        }
+        for f in &self.forces {
+            self.external[f.body] = DVec3::ZERO;
+        }
+        // The mean over the interval this evaluation's kick stands for (velocity Verlet: half a
+        // step either side; symplectic Euler: the step ahead), so a pulse delivers its exact
+        // impulse and thresholds do not jump in steps of dt.
+        let (before, after) = match scheme {
+            // A fresh evaluation feeds only the half kick ahead: the one behind was given with
+            // the loads before the change.
+            Scheme::VelocityVerlet if fresh => (0.0, 0.5 * dt),
+            Scheme::VelocityVerlet => (0.5 * dt, 0.5 * dt),
+            Scheme::SymplecticEuler => (0.0, dt),
+        };
+        for f in &self.forces {
+            let t = time - f.start;
+            self.external[f.body] += f.direction * f.history.mean_over(t - before, t + after);
+        }
+        for f in &self.forces {
+            load[f.body].force += self.external[f.body];
+        }
+    }
+
+    pub fn heap_bytes(&self) -> usize {
+        self.external.capacity() * 24
+    }
+}
