@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use entrain::contact::glam::DVec3;
 use entrain::contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain::dem::scenes::hex_layer;
-use entrain::dem::{Engine, FixedSpheres};
+use entrain::dem::{Engine, FixedSpheres, TimeStep};
 
 fn steps(c: &mut Criterion) {
     let law: LinearCoulomb = Law::new(
@@ -25,7 +25,12 @@ fn steps(c: &mut Criterion) {
             "{count} fixed spheres: {:.1} bytes per fixed sphere with the grid",
             bed.bytes_per_sphere()
         );
-        let mut engine = Engine::new(law, bed, DVec3::new(0.0, 0.0, -9.81), 2e-7);
+        let mut engine = Engine::new(
+            law,
+            bed,
+            DVec3::new(0.0, 0.0, -9.81),
+            TimeStep::Unchecked(2e-7),
+        );
         engine.add_sphere(rest, 0.5 * d, 7850.0);
         engine.run_for(1e-3).unwrap();
         group.bench_function(format!("{count}_fixed"), |b| {

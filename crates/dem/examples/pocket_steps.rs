@@ -6,7 +6,7 @@
 use entrain_contact::{
     ContactLaw, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension,
 };
-use entrain_dem::{Engine, FixedSpheres};
+use entrain_dem::{Engine, FixedSpheres, TimeStep};
 use glam::DVec3;
 
 fn main() {
@@ -34,7 +34,7 @@ fn run<L: ContactLaw>(law: L, steps: usize, quiet: bool) {
         law,
         FixedSpheres::new(c, vec![0.5 * d; count]),
         DVec3::new(0.0, 0.0, -9.81),
-        2e-7,
+        TimeStep::Unchecked(2e-7),
     );
     engine.add_sphere(rest, 0.5 * d, 7850.0);
     engine.run_for(1e-3).expect("stable");

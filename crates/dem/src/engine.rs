@@ -11,10 +11,13 @@ use crate::control::{Scheme, StepLimit, TimeStep};
 use crate::energy::{EnergyAccount, EnergyState, Mechanics};
 use crate::forcing::{ExternalForce, Forcing};
 use crate::integrate::Integrator;
-use crate::step_limit;
+use crate::step_limit::{self, StepPolicy};
 use crate::{DemError, FixedSpheres, Wall};
 
 /// The engine: mobile bodies (structure of arrays), the fixed bed, walls, one contact law.
+///
+/// The time step comes from a [`TimeStep`] policy given to [`Engine::new`] and resolved to a
+/// step once the scene is built: see [`Engine::resolve`].
 #[derive(Debug, Clone)]
 pub struct Engine<L: ContactLaw> {
     pub(crate) law: L,
@@ -23,7 +26,7 @@ pub struct Engine<L: ContactLaw> {
     pub(crate) steps: u64,
     /// Whether the loads are those of the current state; cleared by [`Engine::changed`].
     pub(crate) evaluated: bool,
-    pub(crate) dt: f64,
+    pub(crate) step: StepPolicy,
     pub(crate) integrator: Integrator,
     pub(crate) bodies: Bodies,
     pub(crate) contacts: Contacts<L::State>,
@@ -32,22 +35,37 @@ pub struct Engine<L: ContactLaw> {
 }
 
 impl<L: ContactLaw> Engine<L> {
-    /// An engine with a law, a bed, gravity (m/s²) and a time step (s), taken as given; use
-    /// [`Engine::set_time_step`] to have it checked against the stability limit or derived.
-    pub fn new(law: L, bed: FixedSpheres, gravity: DVec3, dt: f64) -> Self {
+    /// An engine with a law, a bed, gravity (m/s²) and a time-step policy.
+    ///
+    /// The policy is resolved to a step later, from the scene as it is then — at the first
+    /// [`Engine::step`] or run, or when [`Engine::resolve`] is called — so the bodies and walls
+    /// added first count in the stability limit; its errors surface there. The limit assumes at
+    /// least one contact per body unless [`Engine::with_coordination`] says more.
+    pub fn new(law: L, bed: FixedSpheres, gravity: DVec3, step: TimeStep) -> Self {
         Self {
             law,
             gravity,
             time: 0.0,
             steps: 0,
             evaluated: false,
-            dt,
+            step: StepPolicy::new(step),
             integrator: Integrator::default(),
             bodies: Bodies::default(),
             contacts: Contacts::new(bed),
             forcing: Forcing::default(),
             energy: EnergyState::default(),
         }
+    }
+
+    /// The contacts per body the stability limit assumes at least (default 1) when the policy
+    /// is resolved: the coordination a body will reach, so a step derived before it touches
+    /// anything stays stable once it does. A step already resolved is resolved again with it
+    /// when next needed.
+    pub fn with_coordination(mut self, coordination: usize) -> Self {
+        self.step.coordination = coordination;
+        self.step.dt = None;
+        self.changed();
+        self
     }
 
     /// The state changed by hand: the loads are evaluated afresh before the next step, and the
@@ -166,9 +184,19 @@ impl<L: ContactLaw> Engine<L> {
         self.steps
     }
 
-    /// The time step (s).
+    /// The time step in use (s); NaN until the policy is resolved ([`Engine::resolve`]).
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.step.dt.unwrap_or(f64::NAN)
+    }
+
+    /// The time-step policy.
+    pub fn time_step(&self) -> TimeStep {
+        self.step.policy
+    }
+
+    /// The contacts per body the stability limit of the policy assumes at least.
+    pub fn coordination(&self) -> usize {
+        self.step.coordination
     }
 
     /// Gravity (m/s²).
@@ -320,12 +348,38 @@ impl<L: ContactLaw> Engine<L> {
         step_limit::stability_limit(&self.law, &self.bodies, &self.contacts, coordination)
     }
 
-    /// Sets the time step: derived from the stability limit (at least `coordination` contacts
-    /// per body, see [`Engine::stability_limit`]), or given and checked against it, or given
-    /// and not checked. Returns the step in use (s).
+    /// Sets the time-step policy and the coordination, and resolves it now, from the current
+    /// state: derived from the stability limit (at least `coordination` contacts per body, see
+    /// [`Engine::stability_limit`]), or given and checked against it, or given and not checked.
+    /// Returns the step in use (s). On an error the policy and the step stay as they were.
     pub fn set_time_step(&mut self, step: TimeStep, coordination: usize) -> Result<f64, DemError> {
-        self.dt = step_limit::resolve(step, || self.stability_limit(coordination))?;
+        let dt = step_limit::resolve(step, || self.stability_limit(coordination))?;
+        self.step = StepPolicy {
+            policy: step,
+            coordination,
+            dt: Some(dt),
+        };
         self.changed();
-        Ok(self.dt)
+        Ok(dt)
+    }
+
+    /// The step in use (s), resolving the policy now if it has not been: from the stability
+    /// limit of the current state, so call it once the bodies and walls are in. The first step
+    /// or run resolves it the same way; after that it stays, whatever is added, until
+    /// [`Engine::set_time_step`] (or [`Engine::with_coordination`]) changes it.
+    ///
+    /// Errors: [`DemError::StepAboveLimit`] for a `Fixed` step above the limit,
+    /// [`DemError::BadInput`] for a non-positive step, a safety outside (0, 1], or an `Auto`
+    /// step in a scene with no stiffness to derive it from.
+    pub fn resolve(&mut self) -> Result<f64, DemError> {
+        if let Some(dt) = self.step.dt {
+            return Ok(dt);
+        }
+        let StepPolicy {
+            policy,
+            coordination,
+            ..
+        } = self.step;
+        self.set_time_step(policy, coordination)
     }
 }

@@ -19,9 +19,11 @@
 //!
 //! let law = Law::normal_only(LinearNormal::new(1e8, 0.5, Tension::Allowed)?);
 //! let bed = FixedSpheres::new(vec![DVec3::ZERO], vec![0.004]);
-//! let mut engine = Engine::new(law, bed, DVec3::new(0.0, 0.0, -9.81), 1.0);
+//! // Half the stability limit, resolved once the scene is built (here: at `resolve`).
+//! let step = TimeStep::Auto { safety: 0.5 };
+//! let mut engine = Engine::new(law, bed, DVec3::new(0.0, 0.0, -9.81), step);
 //! let grain = engine.add_sphere(DVec3::new(0.0, 0.0, 0.0081), 0.004, 7850.0);
-//! let dt = engine.set_time_step(TimeStep::Auto { safety: 0.5 }, 1)?; // from the stability limit
+//! let dt = engine.resolve()?;
 //! assert!(dt > 1e-7 && dt < 1e-5);
 //! engine.run_for(0.05)?;                      // drops 0.1 mm, bounces, settles
 //! assert!((engine.position(grain).z - 0.008).abs() < 1e-6);

@@ -65,9 +65,9 @@ impl Sampler<'_> {
 }
 
 impl<L: ContactLaw> Engine<L> {
-    /// Runs for `duration` (s).
+    /// Runs for `duration` (s). Resolves the time-step policy first ([`Engine::resolve`]).
     pub fn run_for(&mut self, duration: f64) -> Result<(), DemError> {
-        let dt = self.dt;
+        let dt = self.resolve()?;
         let end = self.time + duration;
         while self.time < end - 0.5 * dt {
             self.step()?;
@@ -75,7 +75,8 @@ impl<L: ContactLaw> Engine<L> {
         Ok(())
     }
 
-    /// Runs until `stop` returns `Some`, or `limit` (s) has passed (`None`).
+    /// Runs until `stop` returns `Some`, or `limit` (s) has passed (`None`). The first step
+    /// resolves the time-step policy.
     pub fn run_until<T>(
         &mut self,
         limit: f64,
@@ -92,10 +93,11 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// A run with stop conditions and recorders, returning a typed outcome. Stops as soon as
-    /// one condition holds, so a threshold search pays only for deciding its question.
+    /// one condition holds, so a threshold search pays only for deciding its question. Resolves
+    /// the time-step policy first ([`Engine::resolve`]).
     pub fn run(&mut self, control: &RunControl) -> Result<Outcome, DemError> {
         let clock = std::time::Instant::now();
-        let dt = self.dt;
+        let dt = self.resolve()?;
         let start = self.time;
         let start_steps = self.steps;
         let end = start + control.duration;

@@ -32,8 +32,9 @@ pub fn settling_box(n: usize) -> Engine<LinearCoulomb> {
         law,
         FixedSpheres::new(centres, vec![0.5 * D; count]),
         DVec3::new(0.0, 0.0, -9.81),
-        1.0,
-    );
+        TimeStep::Auto { safety: 0.5 },
+    )
+    .with_coordination(6);
     let (lx, ly) = (side as f64 * D, side as f64 * h);
     for (p, n) in [
         (DVec3::new(0.0, 0.0, 0.0), DVec3::X),
@@ -67,8 +68,7 @@ pub fn settling_box(n: usize) -> Engine<LinearCoulomb> {
             DVec3::new(next() - 0.5, next() - 0.5, next() - 0.7) * 1.0,
         );
     }
-    e.set_time_step(TimeStep::Auto { safety: 0.5 }, 6)
-        .expect("valid constants");
+    e.resolve().expect("valid constants");
     e
 }
 

@@ -8,13 +8,16 @@ use crate::energy::{ENERGY_CHECK_EVERY, Mechanics};
 use crate::{DemError, Engine};
 
 impl<L: ContactLaw> Engine<L> {
-    /// One step of the chosen scheme.
+    /// One step of the chosen scheme. The first one resolves the time-step policy
+    /// ([`Engine::resolve`]) and fails with its error.
     pub fn step(&mut self) -> Result<(), DemError> {
         if !self.evaluated {
-            self.evaluate(true, self.dt)?;
+            // Nothing is evaluated before the step is known, so this is where it is resolved.
+            self.resolve()?;
+            self.evaluate(true, self.dt())?;
             self.evaluated = true;
         }
-        let dt = self.dt;
+        let dt = self.dt();
         let gravity = self.gravity;
         let external = &self.forcing.external;
         let (bodies, energy) = (&mut self.bodies, &mut self.energy);

@@ -8,6 +8,26 @@ use crate::bodies::Bodies;
 use crate::contacts::Contacts;
 use crate::control::{StepLimit, TimeStep};
 
+/// The step policy of an engine and the step it resolved to.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepPolicy {
+    pub policy: TimeStep,
+    /// Contacts per body the limit assumes at least.
+    pub coordination: usize,
+    /// The step in use (s), once resolved.
+    pub dt: Option<f64>,
+}
+
+impl StepPolicy {
+    pub fn new(policy: TimeStep) -> Self {
+        Self {
+            policy,
+            coordination: 1,
+            dt: None,
+        }
+    }
+}
+
 /// The step a policy gives, with `limit` computed only when the policy needs it.
 pub(crate) fn resolve(
     policy: TimeStep,

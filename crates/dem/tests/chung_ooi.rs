@@ -171,9 +171,7 @@ fn hertz_mindlin(e_star: f64, g_star: f64, e: f64, mu: f64) -> HertzMindlin {
 // Scenes. Each returns an engine whose step has been checked against its stability limit.
 
 fn finish<L: ContactLaw>(mut e: Engine<L>, dt: f64) -> Engine<L> {
-    let used = e
-        .set_time_step(TimeStep::Fixed(dt), 1)
-        .expect("step within the stability limit");
+    let used = e.resolve().expect("step within the stability limit");
     assert_eq!(used, dt);
     e
 }
@@ -188,7 +186,12 @@ fn on_plane<L: ContactLaw>(
     w: DVec3,
     dt: f64,
 ) -> Engine<L> {
-    let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), DVec3::ZERO, dt);
+    let mut e = Engine::new(
+        law,
+        FixedSpheres::new(vec![], vec![]),
+        DVec3::ZERO,
+        TimeStep::Fixed(dt),
+    );
     e.add_wall(Wall::Plane(Plane::new(DVec3::ZERO, DVec3::Z).unwrap()));
     let i = e.add_sphere(DVec3::new(0.0, 0.0, radius + gap), radius, mat.density);
     e.set_velocity(i, v);
@@ -207,7 +210,12 @@ fn pair<L: ContactLaw>(
     (v1, w1): (DVec3, DVec3),
     dt: f64,
 ) -> Engine<L> {
-    let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), DVec3::ZERO, dt);
+    let mut e = Engine::new(
+        law,
+        FixedSpheres::new(vec![], vec![]),
+        DVec3::ZERO,
+        TimeStep::Fixed(dt),
+    );
     let h = radius + 0.5 * gap;
     let a = e.add_sphere(DVec3::new(0.0, 0.0, h), radius, mat.density);
     let b = e.add_sphere(DVec3::new(0.0, 0.0, -h), radius, mat.density);
@@ -231,7 +239,7 @@ fn on_fixed_sphere<L: ContactLaw>(
     dt: f64,
 ) -> Engine<L> {
     let bed = FixedSpheres::new(vec![DVec3::ZERO], vec![r2]);
-    let mut e = Engine::new(law, bed, DVec3::ZERO, dt);
+    let mut e = Engine::new(law, bed, DVec3::ZERO, TimeStep::Fixed(dt));
     let i = e.add_sphere(DVec3::new(0.0, 0.0, r1 + r2 + gap), r1, mat.density);
     e.set_velocity(i, v);
     e.set_angular_velocity(i, w);

@@ -5,7 +5,7 @@
 use entrain_contact::{
     ContactLaw, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension,
 };
-use entrain_dem::{Engine, FixedSpheres};
+use entrain_dem::{Engine, FixedSpheres, TimeStep};
 use glam::DVec3;
 
 const G: DVec3 = DVec3::new(0.0, 0.0, -9.81);
@@ -20,7 +20,7 @@ fn pocket<L: ContactLaw>(law: L, dt: f64) -> Engine<L> {
         DVec3::new(0.5 * c, -0.5 * d, 0.0),
     ];
     let bed = FixedSpheres::new(centres, vec![0.5 * d; 3]);
-    let mut e = Engine::new(law, bed, G, dt);
+    let mut e = Engine::new(law, bed, G, TimeStep::Unchecked(dt));
     let rest = (d * d - c * c).sqrt();
     e.add_sphere(DVec3::new(2e-5, -1e-5, rest + 1e-4), 0.5 * d, 7850.0);
     e
@@ -39,7 +39,12 @@ fn slope(dts: &[f64], errs: &[f64]) -> f64 {
 #[test]
 fn free_fall_is_exact() {
     let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
-    let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), G, 1e-4);
+    let mut e = Engine::new(
+        law,
+        FixedSpheres::new(vec![], vec![]),
+        G,
+        TimeStep::Unchecked(1e-4),
+    );
     let b = e.add_sphere(DVec3::new(0.0, 0.0, 1.0), 0.004, 7850.0);
     e.run_for(0.3).unwrap();
     let t = e.time();

@@ -130,7 +130,7 @@ fn orientation_follows_a_steady_spin_when_tracked() {
     // by (|ω| dt)³/12: over 10⁴ steps of 10⁻⁴ rad that is 8·10⁻¹⁰ rad, so 10⁻⁸ rad is the bound.
     let law = Law::normal_only(LinearNormal::new(1e8, 0.0, Tension::Allowed).unwrap());
     let bed = FixedSpheres::new(vec![DVec3::new(1.0, 0.0, 0.0)], vec![0.004]);
-    let mut e = Engine::new(law, bed, DVec3::ZERO, 1e-5);
+    let mut e = Engine::new(law, bed, DVec3::ZERO, TimeStep::Unchecked(1e-5));
     e.add_sphere(DVec3::ZERO, 0.004, 2650.0);
     let omega = DVec3::new(1.0, 2.0, -2.0) / 3.0 * 10.0;
     e.set_angular_velocity(0, omega);
@@ -218,7 +218,7 @@ fn a_larger_sphere_added_later_widens_the_skin_and_redoes_the_lists() {
     // contact is missed and the grain feels nothing.
     let law = Law::normal_only(LinearNormal::new(1e6, 0.0, Tension::Allowed).unwrap());
     let bed = FixedSpheres::new(vec![DVec3::ZERO], vec![1e-3]);
-    let mut e = Engine::new(law, bed, DVec3::ZERO, 1e-7);
+    let mut e = Engine::new(law, bed, DVec3::ZERO, TimeStep::Unchecked(1e-7));
     e.add_sphere(DVec3::new(2.15e-3, 0.0, 0.0), 1e-3, 2650.0);
     e.step().unwrap();
     assert_eq!(e.candidates(0), 0);

@@ -24,12 +24,53 @@ fn table1(mu: f64) -> LinearCoulomb {
 /// A sphere resting on a plane with a sideways nudge: one contact, the normal and the
 /// slip–spin modes decoupled, so the estimate is the exact limit of each mode.
 fn on_plane(mu: f64, dt: f64) -> Engine<LinearCoulomb> {
-    let mut e = Engine::new(table1(mu), FixedSpheres::new(vec![], vec![]), G, dt);
+    on_plane_with(mu, TimeStep::Unchecked(dt))
+}
+
+/// [`on_plane`] with any step policy.
+fn on_plane_with(mu: f64, step: TimeStep) -> Engine<LinearCoulomb> {
+    let mut e = Engine::new(table1(mu), FixedSpheres::new(vec![], vec![]), G, step);
     let m = RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
     let b = e.add_sphere(DVec3::new(0.0, 0.0, R - m * 9.81 / K), R, RHO);
     e.add_wall(Wall::Plane(Plane::new(DVec3::ZERO, DVec3::Z).unwrap()));
     e.set_velocity(b, DVec3::new(1e-3, 0.0, -1e-3));
     e
+}
+
+#[test]
+fn a_policy_given_to_the_engine_is_resolved_once_the_scene_is_built() {
+    // Set by hand once the scene is built, or left to the first step: the same step, bit for bit.
+    let auto = TimeStep::Auto { safety: 0.5 };
+    let mut by_hand = on_plane_with(10.0, TimeStep::Unchecked(1.0));
+    let expected = by_hand.set_time_step(auto, 1).unwrap();
+    let limit = by_hand.stability_limit(1).dt;
+    let mut lazy = on_plane_with(10.0, auto);
+    assert!(lazy.dt().is_nan(), "resolved before it was needed");
+    lazy.step().unwrap();
+    assert_eq!(lazy.dt().to_bits(), expected.to_bits());
+    assert_eq!(lazy.resolve().unwrap().to_bits(), expected.to_bits());
+    // It stays once resolved, whatever is added.
+    lazy.add_sphere(DVec3::new(0.0, 0.0, 1.0), 0.1 * R, RHO);
+    lazy.step().unwrap();
+    assert_eq!(lazy.dt().to_bits(), expected.to_bits());
+    // A fixed step above the limit is refused where the policy is resolved, and keeps being.
+    let mut refused = on_plane_with(10.0, TimeStep::Fixed(1.2 * limit));
+    for _ in 0..2 {
+        assert!(matches!(
+            refused.step(),
+            Err(DemError::StepAboveLimit { .. })
+        ));
+    }
+    assert!(matches!(
+        refused.run_for(1e-3),
+        Err(DemError::StepAboveLimit { .. })
+    ));
+    assert_eq!(refused.steps(), 0);
+    // The coordination the policy assumes.
+    let mut three = on_plane_with(10.0, auto).with_coordination(3);
+    assert_eq!(three.coordination(), 3);
+    assert_eq!(three.resolve().unwrap(), 0.5 * three.stability_limit(3).dt);
+    assert!(three.dt() < expected);
 }
 
 #[test]
@@ -123,7 +164,7 @@ fn pocket_limit_is_safe_and_not_far_below_the_measured_one() {
     let make = |dt: f64| {
         let bed = FixedSpheres::new(centres.clone(), vec![0.5 * d; 3]);
         // μ so large that Coulomb slip never caps a mode: the linear stability alone.
-        let mut e = Engine::new(table1(1e12), bed, G, dt);
+        let mut e = Engine::new(table1(1e12), bed, G, TimeStep::Unchecked(dt));
         let rest = (d * d - c * c).sqrt();
         e.add_sphere(DVec3::new(0.0, 0.0, rest - 2e-10), 0.5 * d, RHO);
         e.set_velocity(0, DVec3::new(1e-4, 5e-5, 0.0));

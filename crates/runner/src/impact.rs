@@ -186,7 +186,12 @@ pub fn run(spec: &ImpactSpec) -> Result<Vec<Row>, RunnerError> {
     for &vt in &spec.tangential_speeds {
         for &w in &spec.spins {
             let t0 = Instant::now();
-            let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), DVec3::ZERO, dt);
+            let mut e = Engine::new(
+                law,
+                FixedSpheres::new(vec![], vec![]),
+                DVec3::ZERO,
+                TimeStep::Fixed(dt),
+            );
             let gap = 3.0 * dt * v_rel;
             let v = DVec3::new(vt, 0.0, -spec.normal_speed);
             let spin = DVec3::new(0.0, w, 0.0);
@@ -214,7 +219,7 @@ pub fn run(spec: &ImpactSpec) -> Result<Vec<Row>, RunnerError> {
                         law,
                         FixedSpheres::new(vec![DVec3::ZERO], vec![r2]),
                         DVec3::ZERO,
-                        dt,
+                        TimeStep::Fixed(dt),
                     );
                     e.add_sphere(DVec3::new(0.0, 0.0, r + r2 + gap), r, spec.material.density);
                 }

@@ -69,7 +69,7 @@ pub fn dem_scene<L: ContactLaw>(
     let placement = bed.placement.as_ref().expect("checked at load");
     let pivot = pivot_of(loaded)?;
     let gravity = DVec3::new(0.0, 0.0, -loaded.scenario.gravity);
-    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, 1.0);
+    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, control.step);
     for w in Wall::from_bed(bed) {
         engine.add_wall(w);
     }

@@ -50,15 +50,16 @@ pub fn scaled_scene(s: f64, k: f64, mu: f64, step: TimeStep) -> Scene {
         law,
         FixedSpheres::new(centres, radii),
         glam::DVec3::new(0.0, 0.0, -pivot.gravity),
-        1.0,
-    );
+        step,
+    )
+    // The grain touches its three supports: count them in the step limit, resolved (by the
+    // settling run) once the grain is in.
+    .with_coordination(3);
     engine.add_sphere(
         placement.pocket.rest,
         0.5 * placement.grain_diameter(),
         DENSITY,
     );
-    // The grain touches its three supports: count them in the step limit.
-    engine.set_time_step(step, 3).unwrap();
     // Settle under gravity: the contacts compress by m g/k and the oscillation dies out.
     engine.run_for(0.002 * s.sqrt()).unwrap();
     let chain = placement.chain.iter().map(|l| l.distance).collect();
