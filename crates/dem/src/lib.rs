@@ -19,21 +19,34 @@
 //!
 //! let law = Law::normal_only(LinearNormal::new(1e8, 0.5, Tension::Allowed)?);
 //! let bed = FixedSpheres::new(vec![DVec3::ZERO], vec![0.004]);
-//! let mut engine = Engine::new(law, bed, DVec3::new(0.0, 0.0, -9.81), 1.0);
+//! // Half the stability limit, resolved once the scene is built (here: at `resolve`).
+//! let step = TimeStep::Auto { safety: 0.5 };
+//! let mut engine = Engine::new(law, bed, DVec3::new(0.0, 0.0, -9.81), step);
 //! let grain = engine.add_sphere(DVec3::new(0.0, 0.0, 0.0081), 0.004, 7850.0);
-//! let dt = engine.set_time_step(TimeStep::Auto { safety: 0.5 }, 1)?; // from the stability limit
+//! let dt = engine.resolve()?;
 //! assert!(dt > 1e-7 && dt < 1e-5);
 //! engine.run_for(0.05)?;                      // drops 0.1 mm, bounces, settles
 //! assert!((engine.position(grain).z - 0.008).abs() < 1e-6);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+// The stages of a step, each with its state; `engine` holds them, `step` and `run` drive them.
+mod bed_contacts;
+mod bodies;
+mod contacts;
 pub mod control;
+mod energy;
 mod engine;
+mod forcing;
 pub mod grid;
-mod pairs;
+mod integrate;
+mod pair_contacts;
+mod parallel;
 pub mod record;
+mod run;
 pub mod scenes;
+mod step;
+mod step_limit;
 mod walls;
 
 use glam::DVec3;
@@ -41,7 +54,9 @@ use glam::DVec3;
 pub use control::{
     DEFAULT_SAFETY, Goal, Outcome, RunControl, Scheme, StepLimit, Stop, StopReason, TimeStep, Watch,
 };
-pub use engine::{EnergyAccount, Engine, ExternalForce};
+pub use energy::EnergyAccount;
+pub use engine::Engine;
+pub use forcing::ExternalForce;
 pub use grid::StaticGrid;
 pub use record::{ContactEvent, EnergySample, Partner, Recorders, Records, TrajectorySample};
 pub use walls::Wall;

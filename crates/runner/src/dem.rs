@@ -96,7 +96,8 @@ pub fn build<L: ContactLaw>(
     let placement = ctx.placement();
     let pivot = ctx.pivot;
     let gravity = DVec3::new(0.0, 0.0, -ctx.gravity);
-    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, 1.0);
+    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, control.step)
+        .with_coordination(control.coordination);
     for w in Wall::from_bed(bed) {
         engine.add_wall(w);
     }
@@ -106,7 +107,8 @@ pub fn build<L: ContactLaw>(
         ctx.density,
     );
     engine.set_scheme(control.scheme);
-    engine.set_time_step(control.step, control.coordination)?;
+    // The step is fixed here, from the grain at rest on its supports (before settling).
+    engine.resolve()?;
     engine.run_for(control.settle_s)?;
     let chain = placement.chain.iter().map(|l| l.distance).collect();
     let mut watch = Watch::from_pivot(0, &pivot, engine.position(0), placement.flow, chain);

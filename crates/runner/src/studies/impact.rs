@@ -255,7 +255,8 @@ impl Setup {
         w: f64,
     ) -> Result<Engine<HertzMindlin>, RunnerError> {
         let (law, dt, r, rho) = (self.law, self.dt, spec.radius, spec.material.density);
-        let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), DVec3::ZERO, dt);
+        let step = TimeStep::Fixed(dt);
+        let mut e = Engine::new(law, FixedSpheres::new(vec![], vec![]), DVec3::ZERO, step);
         let gap = 3.0 * dt * self.v_rel;
         let v = DVec3::new(vt, 0.0, -spec.normal_speed);
         let spin = DVec3::new(0.0, w, 0.0);
@@ -275,14 +276,14 @@ impl Setup {
                     law,
                     FixedSpheres::new(vec![DVec3::ZERO], vec![r2]),
                     DVec3::ZERO,
-                    dt,
+                    step,
                 );
                 e.add_sphere(DVec3::new(0.0, 0.0, r + r2 + gap), r, rho);
             }
         }
         e.set_velocity(0, v);
         e.set_angular_velocity(0, spin);
-        e.set_time_step(TimeStep::Fixed(dt), 1)?;
+        e.resolve()?;
         Ok(e)
     }
 
