@@ -18,7 +18,7 @@ const PAIRS: usize = 4096;
 /// Touching pairs of 8 mm grains, overlaps 0.1–2 µm, speeds ~0.1 m/s, spins ~10 rad/s; every
 /// fourth partner fixed, as in a bed.
 fn pairs() -> Vec<(Body, Body)> {
-    let mut rng = SplitMix(0x5EED);
+    let mut rng = SplitMix::new(0x5EED);
     let r = 0.004;
     let m = 2.1e-3;
     (0..PAIRS)

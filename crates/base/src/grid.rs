@@ -6,13 +6,15 @@ use glam::DVec3;
 
 /// Points binned into cubic cells; `items[start[c]..start[c + 1]]` are the points of cell `c`,
 /// in ascending index order, and cells are laid out x fastest, then y, then z.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Grid {
     lo: DVec3,
     cell: f64,
     dims: [usize; 3],
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Each point's cell, kept between rebuilds so that a warm rebuild does not allocate.
+    cell_of: Vec<u32>,
 }
 
 impl Grid {
@@ -21,6 +23,14 @@ impl Grid {
     /// The edge is enlarged by factors of 1.5 until there are at most 2n + 64 cells, so memory
     /// stays O(n) whatever the spread of the points. `n` must fit in `u32`.
     pub fn new(n: usize, point: impl Fn(usize) -> DVec3, cell: f64) -> Grid {
+        let mut grid = Grid::default();
+        grid.rebuild(n, point, cell);
+        grid
+    }
+
+    /// Bins a new set of points as [`Grid::new`] does, reusing this grid's memory: moving
+    /// bodies rebin often, and once the buffers are large enough a rebuild allocates nothing.
+    pub fn rebuild(&mut self, n: usize, point: impl Fn(usize) -> DVec3, cell: f64) {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         for i in 0..n {
@@ -61,27 +71,32 @@ impl Grid {
             cell = f64::INFINITY;
         }
         let ncells = dims[0] * dims[1] * dims[2];
-        let mut grid = Grid {
-            lo,
-            cell,
-            dims,
-            start: vec![0; ncells + 1],
-            items: vec![0; n],
-        };
-        let cells: Vec<u32> = (0..n).map(|i| grid.cell_of(point(i)) as u32).collect();
-        for &c in &cells {
-            grid.start[c as usize + 1] += 1;
+        (self.lo, self.cell, self.dims) = (lo, cell, dims);
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.clear();
+        cell_of.extend((0..n).map(|i| self.cell_of(point(i)) as u32));
+        self.start.clear();
+        self.start.resize(ncells + 1, 0);
+        for &c in &cell_of {
+            self.start[c as usize + 1] += 1;
         }
         for c in 0..ncells {
-            grid.start[c + 1] += grid.start[c];
+            self.start[c + 1] += self.start[c];
         }
-        let mut fill = grid.start.clone();
-        for (i, &c) in cells.iter().enumerate() {
-            let slot = &mut fill[c as usize];
-            grid.items[*slot as usize] = i as u32;
+        self.items.clear();
+        self.items.resize(n, 0);
+        // Fill each cell from its start, moving the starts up, then move them back: no second
+        // array of cursors.
+        for (i, &c) in cell_of.iter().enumerate() {
+            let slot = &mut self.start[c as usize];
+            self.items[*slot as usize] = i as u32;
             *slot += 1;
         }
-        grid
+        for c in (1..=ncells).rev() {
+            self.start[c] = self.start[c - 1];
+        }
+        self.start[0] = 0;
+        self.cell_of = cell_of;
     }
 
     /// The grid of a slice of points (see [`Grid::new`]).
@@ -156,7 +171,7 @@ impl Grid {
 
     /// Heap bytes held by the grid.
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.start.capacity() + self.items.capacity())
+        4 * (self.start.capacity() + self.items.capacity() + self.cell_of.capacity())
     }
 }
 
@@ -228,6 +243,13 @@ mod tests {
                 .collect();
             assert_eq!(found, brute);
         }
+        // A rebuild over other points gives the grid a fresh build gives.
+        let mut again = Grid::from_points(&pts[..7], 0.3);
+        again.rebuild(pts.len(), |i| pts[i], 0.05);
+        assert_eq!(
+            (again.start.clone(), again.items.clone()),
+            (g.start.clone(), g.items.clone())
+        );
         // Far outside: nothing visited at all.
         let mut visited = 0;
         g.query(DVec3::new(0.5, 0.5, 10.0), 0.1, |_| visited += 1);

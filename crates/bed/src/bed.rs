@@ -155,6 +155,31 @@ pub struct Bed {
 }
 
 impl Bed {
+    /// Spheres in all, fixed first, then mobile (the numbering of [`Bed::sphere`]).
+    pub fn sphere_count(&self) -> usize {
+        self.fixed.len() + self.mobile.len()
+    }
+
+    /// Centre and radius of sphere `i` of all, fixed first, then mobile.
+    #[inline]
+    pub fn sphere(&self, i: usize) -> (DVec3, f64) {
+        let nf = self.fixed.len();
+        if i < nf {
+            (self.fixed.centres()[i], self.fixed.radii()[i])
+        } else {
+            (self.mobile.centres()[i - nf], self.mobile.radii()[i - nf])
+        }
+    }
+
+    /// The largest radius of any sphere, fixed or mobile (0 for an empty bed).
+    pub fn max_radius(&self) -> f64 {
+        self.fixed
+            .radii()
+            .iter()
+            .chain(self.mobile.radii())
+            .fold(0.0f64, |a, &b| a.max(b))
+    }
+
     /// Heap bytes held by the spheres (fixed and mobile), pockets and piece table; walls are
     /// not counted (parry3d owns their storage).
     pub fn heap_bytes(&self) -> usize {

@@ -17,31 +17,13 @@ pub const OVERLAP_TOLERANCE: f64 = 1e-9;
 /// Every pair of spheres (fixed and mobile) must not overlap by more than
 /// [`OVERLAP_TOLERANCE`]; reports the worst pair and how many others there are.
 pub(crate) fn check_overlaps(bed: &Bed) -> Result<()> {
-    let nf = bed.fixed.len();
-    let n = nf + bed.mobile.len();
+    let (nf, n) = (bed.fixed.len(), bed.sphere_count());
     if n < 2 {
         return Ok(());
     }
-    let centre = |i: usize| {
-        if i < nf {
-            bed.fixed.centres()[i]
-        } else {
-            bed.mobile.centres()[i - nf]
-        }
-    };
-    let radius = |i: usize| {
-        if i < nf {
-            bed.fixed.radii()[i]
-        } else {
-            bed.mobile.radii()[i - nf]
-        }
-    };
-    let rmax = bed
-        .fixed
-        .radii()
-        .iter()
-        .chain(bed.mobile.radii())
-        .fold(0.0f64, |a, &b| a.max(b));
+    let centre = |i: usize| bed.sphere(i).0;
+    let radius = |i: usize| bed.sphere(i).1;
+    let rmax = bed.max_radius();
     let grid = Grid::new(n, centre, 2.0 * rmax);
     let mut worst: Option<(usize, usize, f64, f64, f64)> = None;
     let mut pairs = 0usize;

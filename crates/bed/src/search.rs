@@ -176,25 +176,15 @@ struct Surface<'a> {
 
 impl<'a> Surface<'a> {
     fn new(bed: &'a Bed, grain_diameter: f64) -> Surface<'a> {
-        let nf = bed.fixed.len();
-        let n = nf + bed.mobile.len();
-        let rmax = bed
-            .fixed
-            .radii()
-            .iter()
-            .chain(bed.mobile.radii())
-            .fold(0.0f64, |a, &b| a.max(b));
-        let centre = |i: usize| {
-            if i < nf {
-                bed.fixed.centres()[i]
-            } else {
-                bed.mobile.centres()[i - nf]
-            }
-        };
-        let grid = Grid::new(n, centre, 2.0 * rmax + grain_diameter);
+        let rmax = bed.max_radius();
+        let grid = Grid::new(
+            bed.sphere_count(),
+            |i| bed.sphere(i).0,
+            2.0 * rmax + grain_diameter,
+        );
         Surface {
             bed,
-            nf,
+            nf: bed.fixed.len(),
             grid,
             rmax,
             r1: 0.5 * grain_diameter,
@@ -202,19 +192,11 @@ impl<'a> Surface<'a> {
     }
 
     fn centre(&self, i: usize) -> DVec3 {
-        if i < self.nf {
-            self.bed.fixed.centres()[i]
-        } else {
-            self.bed.mobile.centres()[i - self.nf]
-        }
+        self.bed.sphere(i).0
     }
 
     fn radius(&self, i: usize) -> f64 {
-        if i < self.nf {
-            self.bed.fixed.radii()[i]
-        } else {
-            self.bed.mobile.radii()[i - self.nf]
-        }
+        self.bed.sphere(i).1
     }
 
     /// Fixed neighbours j > i closer than rᵢ + rⱼ + D, ascending (CSR).

@@ -223,8 +223,9 @@ fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L:
     let (centres, radii) = (&scene.bed.centres, &scene.bed.radii);
     let old = std::mem::take(&mut c.near);
     let list = &mut c.near;
-    scene.bed.grid.for_each_near(a.position, reach, |j| {
-        let (centre, radius) = (centres[j as usize], radii[j as usize]);
+    scene.bed.grid.query(a.position, reach, |j| {
+        let (centre, radius) = (centres[j], radii[j]);
+        let j = j as u32;
         let r = a.radius + radius + scene.skin;
         if (centre - a.position).length_squared() < r * r {
             let kept = old.iter().find(|n| n.open && n.index == j);

@@ -54,14 +54,11 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
 
     /// Sets the skin by hand (finite and > 0); every list is redone with the new reach.
     pub fn set_skin(&mut self, skin: f64) -> Result<(), DemError> {
-        if !(skin.is_finite() && skin > 0.0) {
-            return Err(DemError::BadInput {
-                field: "skin",
-                value: skin,
-                valid: "finite and > 0 m",
-            });
-        }
-        self.skin = skin;
+        self.skin = entrain_base::check::positive(skin).map_err(|_| DemError::BadInput {
+            field: "skin",
+            value: skin,
+            valid: "finite and > 0 m",
+        })?;
         self.skin_set = true;
         self.invalidate();
         Ok(())

@@ -38,7 +38,6 @@ pub mod control;
 mod energy;
 mod engine;
 mod forcing;
-pub mod grid;
 mod integrate;
 mod pair_contacts;
 mod parallel;
@@ -49,6 +48,7 @@ mod step;
 mod step_limit;
 mod walls;
 
+use entrain_base::Grid;
 use glam::DVec3;
 
 pub use control::{
@@ -57,7 +57,6 @@ pub use control::{
 pub use energy::EnergyAccount;
 pub use engine::Engine;
 pub use forcing::ExternalForce;
-pub use grid::StaticGrid;
 pub use record::{ContactEvent, EnergySample, Partner, Recorders, Records, TrajectorySample};
 pub use walls::Wall;
 
@@ -117,14 +116,14 @@ pub struct FixedSpheres {
     centres: Vec<DVec3>,
     radii: Vec<f64>,
     max_radius: f64,
-    grid: StaticGrid,
+    grid: Grid,
 }
 
 impl FixedSpheres {
     /// The bed from centres (m) and radii (m), binned once in a static grid.
     pub fn new(centres: Vec<DVec3>, radii: Vec<f64>) -> Self {
         let max_radius = radii.iter().fold(0.0_f64, |m, &r| m.max(r));
-        let grid = StaticGrid::new(&centres, 2.0 * max_radius.max(f64::MIN_POSITIVE));
+        let grid = Grid::from_points(&centres, 2.0 * max_radius.max(f64::MIN_POSITIVE));
         Self {
             centres,
             radii,

@@ -3,6 +3,7 @@
 //! carried over from one build to the next; the pair-force kernel, and the per-body gather that
 //! sums each body's pairs in one order whatever the thread count.
 
+use entrain_base::Grid;
 use entrain_contact::{ContactLaw, Kinematics};
 use glam::DVec3;
 
@@ -19,9 +20,7 @@ pub(crate) struct PairList<S> {
     pub state: Vec<Option<S>>,
     listed_at: Vec<DVec3>,
     // Scratch kept between builds so a rebuild does not allocate once warm.
-    cell_of: Vec<u32>,
-    starts: Vec<u32>,
-    items: Vec<u32>,
+    grid: Grid,
     fresh: Vec<[u32; 2]>,
     fresh_state: Vec<Option<S>>,
     /// Per body, the pairs it is in: `entries[offsets[i]..offsets[i + 1]]`, each a pair index
@@ -40,9 +39,7 @@ impl<S: Copy> Default for PairList<S> {
             pairs: vec![],
             state: vec![],
             listed_at: vec![],
-            cell_of: vec![],
-            starts: vec![],
-            items: vec![],
+            grid: Grid::default(),
             fresh: vec![],
             fresh_state: vec![],
             offsets: vec![],
@@ -50,55 +47,6 @@ impl<S: Copy> Default for PairList<S> {
             dropped_open: vec![],
             rebuilds: 0,
         }
-    }
-}
-
-/// The cells of a rebuild: a uniform grid over the bodies' bounding box.
-struct Cells {
-    lo: DVec3,
-    cell: f64,
-    dims: [usize; 3],
-}
-
-impl Cells {
-    /// Cells of 2 r_max + skin, coarsened until there are at most ~2n of them: bodies spread far
-    /// apart would make a fine grid huge.
-    fn around(position: &[DVec3], radius: &[f64], skin: f64) -> Self {
-        let r_max = radius.iter().fold(0.0_f64, |m, &r| m.max(r));
-        let mut cell = 2.0 * r_max + skin;
-        let (mut lo, mut hi) = (position[0], position[0]);
-        for p in position {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
-        let dims_for = |cell: f64| {
-            let e = (hi - lo) / cell;
-            [e.x as usize + 1, e.y as usize + 1, e.z as usize + 1]
-        };
-        let mut dims = dims_for(cell);
-        let n = position.len();
-        while (dims[0] as u128) * (dims[1] as u128) * (dims[2] as u128) > 2 * n as u128 + 64 {
-            cell *= 1.5;
-            dims = dims_for(cell);
-        }
-        Self { lo, cell, dims }
-    }
-
-    fn coord(&self, p: DVec3) -> [usize; 3] {
-        let q = (p - self.lo) / self.cell;
-        [
-            (q.x as usize).min(self.dims[0] - 1),
-            (q.y as usize).min(self.dims[1] - 1),
-            (q.z as usize).min(self.dims[2] - 1),
-        ]
-    }
-
-    fn flat(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
-    }
-
-    fn count(&self) -> usize {
-        self.dims[0] * self.dims[1] * self.dims[2]
     }
 }
 
@@ -129,65 +77,30 @@ impl<S: Copy> PairList<S> {
         self.listed_at.extend_from_slice(position);
         self.fresh.clear();
         if n >= 2 {
-            let cells = Cells::around(position, radius, skin);
-            self.bin(&cells, position);
-            self.scan(&cells, position, radius, skin);
+            // Cells of 2 r_max + skin (the grid coarsens them when the bodies are spread far
+            // apart); a body's partners lie within one such edge of it.
+            let r_max = radius.iter().fold(0.0_f64, |m, &r| m.max(r));
+            let edge = 2.0 * r_max + skin;
+            self.grid.rebuild(n, |i| position[i], edge);
+            self.scan(edge, position, radius, skin);
             self.fresh.sort_unstable();
         }
         self.carry_histories();
         self.index_bodies(n);
     }
 
-    /// Counting sort of the bodies into the cells, in index order inside each cell.
-    fn bin(&mut self, cells: &Cells, position: &[DVec3]) {
-        let n_cells = cells.count();
-        self.starts.clear();
-        self.starts.resize(n_cells + 1, 0);
-        self.cell_of.clear();
-        for p in position {
-            let k = cells.flat(cells.coord(*p));
-            self.cell_of.push(k as u32);
-            self.starts[k + 1] += 1;
-        }
-        for k in 1..=n_cells {
-            self.starts[k] += self.starts[k - 1];
-        }
-        self.items.clear();
-        self.items.resize(position.len(), 0);
-        let mut fill: Vec<u32> = self.starts[..n_cells].to_vec();
-        for (i, &k) in self.cell_of.iter().enumerate() {
-            self.items[fill[k as usize] as usize] = i as u32;
-            fill[k as usize] += 1;
-        }
-    }
-
-    /// Every pair within reach, from each body's cell and its 26 neighbours, into `fresh`.
-    fn scan(&mut self, cells: &Cells, position: &[DVec3], radius: &[f64], skin: f64) {
-        let dims = cells.dims.map(|d| d as i64);
-        for i in 0..position.len() {
-            let c = cells.coord(position[i]);
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
-                        if x < 0 || y < 0 || z < 0 || x >= dims[0] || y >= dims[1] || z >= dims[2] {
-                            continue;
-                        }
-                        let k = cells.flat([x as usize, y as usize, z as usize]);
-                        let (a, b) = (self.starts[k] as usize, self.starts[k + 1] as usize);
-                        for &j in &self.items[a..b] {
-                            let j = j as usize;
-                            if j <= i {
-                                continue;
-                            }
-                            let reach = radius[i] + radius[j] + skin;
-                            if (position[j] - position[i]).length_squared() < reach * reach {
-                                self.fresh.push([i as u32, j as u32]);
-                            }
-                        }
+    /// Every pair within reach, from the cells within one edge of each body, into `fresh`.
+    fn scan(&mut self, edge: f64, position: &[DVec3], radius: &[f64], skin: f64) {
+        let (grid, fresh) = (&self.grid, &mut self.fresh);
+        for (i, &p) in position.iter().enumerate() {
+            grid.query(p, edge, |j| {
+                if j > i {
+                    let reach = radius[i] + radius[j] + skin;
+                    if (position[j] - p).length_squared() < reach * reach {
+                        fresh.push([i as u32, j as u32]);
                     }
                 }
-            }
+            });
         }
     }
 
@@ -249,7 +162,7 @@ impl<S: Copy> PairList<S> {
         self.pairs.capacity() * 8
             + self.state.capacity() * std::mem::size_of::<Option<S>>()
             + self.listed_at.capacity() * 24
-            + 4 * (self.cell_of.capacity() + self.starts.capacity() + self.items.capacity())
+            + self.grid.heap_bytes()
             + self.fresh.capacity() * 8
             + self.fresh_state.capacity() * std::mem::size_of::<Option<S>>()
             + 4 * (self.offsets.capacity() + self.entries.capacity())
@@ -448,13 +361,8 @@ mod tests {
     /// rebuild for pairs that stay listed.
     #[test]
     fn grid_pairs_match_brute_force_and_keep_history() {
-        let mut rng = 12345u64;
-        let mut next = || {
-            rng = rng
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (rng >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = entrain_base::random::SplitMix64(12345);
+        let mut next = || entrain_base::random::Stream::uniform(&mut rng);
         let n = 400;
         let pos: Vec<DVec3> = (0..n)
             .map(|_| DVec3::new(next(), next(), 0.3 * next()) * 0.1)

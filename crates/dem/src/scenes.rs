@@ -1,5 +1,6 @@
 //! Ready-made scenes for benchmarks, tests and examples.
 
+use entrain_base::random::{Stream, Xoshiro256};
 use entrain_contact::{
     Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Plane, Tension,
 };
@@ -44,13 +45,8 @@ pub fn settling_box(n: usize) -> Engine<LinearCoulomb> {
     ] {
         e.add_wall(Wall::Plane(Plane::new(p, n).expect("valid constants")));
     }
-    let mut rng = 0x9E3779B97F4A7C15u64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Xoshiro256::new(0x9E37_79B9_7F4A_7C15);
+    let mut next = move || rng.uniform();
     let (per_x, per_y) = (
         ((lx - 2.0 * D) / (1.06 * D)) as usize,
         ((ly - 2.0 * D) / (1.06 * D)) as usize,

@@ -71,15 +71,11 @@ pub(crate) fn resolve(
 }
 
 fn positive_dt(dt: f64) -> Result<f64, DemError> {
-    if dt.is_finite() && dt > 0.0 {
-        Ok(dt)
-    } else {
-        Err(DemError::BadInput {
-            field: "dt",
-            value: dt,
-            valid: "finite and > 0 s",
-        })
-    }
+    entrain_base::check::positive(dt).map_err(|_| DemError::BadInput {
+        field: "dt",
+        value: dt,
+        valid: "finite and > 0 s",
+    })
 }
 
 /// One body's Σ k/μ and Σ c/μ for the normal, tangential and rolling modes, how many contacts
