@@ -150,10 +150,9 @@ pub fn grow_up<E>(
     hi: f64,
     factor: f64,
     max: u32,
-    mut low_side: impl FnMut(f64) -> Result<bool, E>,
+    low_side: impl FnMut(f64) -> Result<bool, E>,
 ) -> Result<(f64, f64, u32), SearchError<E>> {
-    let (kept, moved, grown) = grow(lo, hi, |x| x * factor, max, |x| low_side(x))?;
-    Ok((kept, moved, grown))
+    grow(lo, hi, |x| x * factor, max, low_side)
 }
 
 /// Grows a lower end: while `low_side(lo)` is false, the old `lo` becomes `hi` and `lo` is
