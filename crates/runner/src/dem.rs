@@ -15,7 +15,7 @@ use crate::RunnerError;
 use crate::context::{Context, Control};
 use crate::level::{Answer, Engine, Level};
 use crate::response::Response;
-use crate::units::Pulse;
+use crate::units::{Pulse, Units};
 
 /// The settled grain in its pocket, ready to be pushed; cloned for every trial.
 #[derive(Debug, Clone)]
@@ -144,7 +144,7 @@ impl<L: ContactLaw> DemScene<L> {
         Stop::AtRest {
             speed: 1e-3 * (g * d).sqrt(),
             spin: 1e-3 * (g / d).sqrt(),
-            duration: 0.2 * self.pivot.free_fall_time(),
+            duration: 0.2 * Units::of(&self.pivot).t_ff,
         }
     }
 

@@ -8,6 +8,7 @@ use entrain_plot::{AngleUnit, Curve, Dash, Scale, Series, fig4_threshold, fig7_p
 
 use super::{CURVE_POINTS, EXACT_COLOUR, ElectromagnetSpec, Tracked, short, spread};
 use crate::RunnerError;
+use crate::units::Units;
 
 /// Fig. 4: the shots by class (T in ms, V²) and the λ curves of Eq. 5 (black) and, if asked, of
 /// the exact model (reddish purple), both converted to V² = F/c.
@@ -44,7 +45,8 @@ pub(super) fn fig4(
     // as F falls) or where λ cannot be reached: the curves never come near the threshold, where
     // T → ∞ and the exact quadrature becomes very slow (minutes within 1e-3 of it).
     let threshold = pivot.static_threshold();
-    let top = spec.c * y_hi / pivot.weight;
+    let units = Units::of(pivot);
+    let top = units.f_over_w(spec.c * y_hi);
     let levels = if top > threshold {
         force_levels(threshold, top, CURVE_POINTS)
     } else {
@@ -54,7 +56,7 @@ pub(super) fn fig4(
     let curve = |name: String, duration: &dyn Fn(f64) -> Option<f64>| {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for &fw in levels.iter().rev() {
-            let force = fw * pivot.weight;
+            let force = units.force(fw);
             let Some(t) = duration(force) else { break };
             x.push(1e3 * t);
             y.push(force / spec.c);
