@@ -38,10 +38,50 @@ pub fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Syntax> {
     ron::from_str(text).map_err(Syntax::from)
 }
 
-/// A tokenised RON text with each value's start position by path.
+/// A tokenised RON text with each value's position by path.
+///
+/// Paths are written as the text nests: `studies[1].Threshold[0].tolerance` for the `tolerance`
+/// of `Threshold((..))`, the second study. Each is also known without its newtype-variant
+/// segments (`studies[1].tolerance`), the way a study names its own fields.
 #[derive(Debug, Default)]
 pub struct FieldMap {
-    positions: HashMap<String, (usize, usize)>,
+    positions: HashMap<String, Spot>,
+}
+
+/// Where a value sits: 1-based line and column of its first character, and its extent in
+/// characters of the text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Spot {
+    line: usize,
+    col: usize,
+    start: usize,
+    end: usize,
+}
+
+/// The path without its newtype-variant segments (`.Name[0]`, Name capitalised), or `None`
+/// when it has none.
+fn alias(path: &str) -> Option<String> {
+    let mut out = String::with_capacity(path.len());
+    let mut rest = path;
+    let mut changed = false;
+    while !rest.is_empty() {
+        // The next segment, with the '.' that starts it.
+        let cut = rest[1..].find(['.', '[']).map_or(rest.len(), |i| i + 1);
+        let (seg, tail) = rest.split_at(cut);
+        let name = seg.trim_start_matches('.');
+        if seg.starts_with('.') || out.is_empty() && !seg.starts_with('[') {
+            if name.chars().next().is_some_and(char::is_uppercase)
+                && let Some(after) = tail.strip_prefix("[0]")
+            {
+                changed = true;
+                rest = after;
+                continue;
+            }
+        }
+        out.push_str(seg);
+        rest = tail;
+    }
+    changed.then_some(out)
 }
 
 struct Scanner<'a> {
@@ -156,7 +196,10 @@ impl FieldMap {
         map
     }
 
-    fn record(&mut self, path: &str, at: (usize, usize)) {
+    fn record(&mut self, path: &str, at: Spot) {
+        if let Some(a) = alias(path) {
+            self.positions.entry(a).or_insert(at);
+        }
         self.positions.entry(path.to_owned()).or_insert(at);
     }
 
@@ -173,8 +216,8 @@ impl FieldMap {
             return;
         }
         s.skip();
-        let at = (s.line, s.col);
-        self.record(&path, at);
+        let (line, col, start) = (s.line, s.col, s.i);
+        let mut inner = None;
         match s.peek() {
             Some('(') => {
                 s.bump();
@@ -199,9 +242,9 @@ impl FieldMap {
                         }
                     } else {
                         // A variant name is a path segment.
-                        let inner = Self::join(&path, &name);
-                        self.record(&inner, at);
-                        self.contents(s, &inner, ')', depth);
+                        let variant = Self::join(&path, &name);
+                        self.contents(s, &variant, ')', depth);
+                        inner = Some(variant);
                     }
                 }
             }
@@ -215,6 +258,16 @@ impl FieldMap {
                 }
             }
             None => {}
+        }
+        let at = Spot {
+            line,
+            col,
+            start,
+            end: s.i,
+        };
+        self.record(&path, at);
+        if let Some(variant) = inner {
+            self.record(&variant, at);
         }
     }
 
@@ -260,17 +313,22 @@ impl FieldMap {
     /// Line and column (1-based) of the value at `path`, or of its closest enclosing value that is
     /// in the text (a defaulted field is not written, so its parent is the place to look).
     pub fn locate(&self, path: &str) -> Option<(usize, usize)> {
+        self.spot(path).map(|s| (s.line, s.col))
+    }
+
+    fn spot(&self, path: &str) -> Option<Spot> {
         let mut p = path.to_owned();
         loop {
             if let Some(&at) = self.positions.get(&p) {
                 return Some(at);
             }
-            // A path relative to a piece: match it as a suffix of a recorded one.
+            // A path relative to a piece: match it as a suffix of a recorded one (the shortest,
+            // then the first in the text, so the answer does not depend on the map's order).
             if let Some((_, &at)) = self
                 .positions
                 .iter()
                 .filter(|(k, _)| k.ends_with(&format!(".{p}")))
-                .min_by_key(|(k, _)| k.len())
+                .min_by_key(|(k, at)| (k.len(), at.start))
             {
                 return Some(at);
             }
@@ -280,11 +338,58 @@ impl FieldMap {
             }
         }
     }
+
+    /// The value written at exactly `path` (or its alias without newtype-variant segments).
+    fn exact(&self, path: &str) -> Option<Spot> {
+        self.positions.get(path).copied()
+    }
+}
+
+/// The text with the value at `path` set to `value` (RON text): replaced where it is written,
+/// else added to its enclosing struct (`name: value,`), creating enclosing structs that are not
+/// written either. The command line's `--set control.step=Auto(safety: 0.5)`. Paths are as in
+/// [`FieldMap`] (`studies[0].tolerance`); a field of an enclosing value that is not a struct
+/// written `( … )` cannot be added, and says so.
+pub fn set(text: &str, path: &str, value: &str) -> Result<String, String> {
+    let map = FieldMap::new(text);
+    let chars: Vec<char> = text.chars().collect();
+    let splice = |start: usize, end: usize, with: &str| -> String {
+        let mut out: String = chars[..start].iter().collect();
+        out.push_str(with);
+        out.extend(&chars[end..]);
+        out
+    };
+    if let Some(at) = map.exact(path) {
+        return Ok(splice(at.start, at.end, value));
+    }
+    // Not written: add it to the enclosing struct.
+    let (parent, field) = match path.rfind('.') {
+        Some(cut) => (&path[..cut], &path[cut + 1..]),
+        None => ("", path),
+    };
+    if field.is_empty() || !field.chars().all(|c| c.is_alphanumeric() || c == '_') {
+        return Err(format!(
+            "`{path}` is not written in the scenario and is not a field name that could be added"
+        ));
+    }
+    match map.exact(parent) {
+        Some(at) if chars.get(at.start) == Some(&'(') => {
+            let entry = format!("{field}: {value}, ");
+            Ok(splice(at.start + 1, at.start + 1, &entry))
+        }
+        Some(_) => Err(format!(
+            "`{parent}` is not a struct written `( … )`, so `{field}` cannot be added to it"
+        )),
+        None if !parent.is_empty() => set(text, parent, &format!("({field}: {value})")),
+        None => Err(format!(
+            "the scenario text has no top-level struct to add `{field}` to"
+        )),
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::FieldMap;
+    use super::{FieldMap, alias, set};
 
     const TEXT: &str = "// a bed\n(\n    pieces: [\n        (\n            kind: HexLayer(nx: 16, ny: 16, diameter: -0.008),\n            material: \"steel\", /* note */\n        ),\n        (kind: Spheres(spheres: [(centre: (0.0, 0.0, 1.0), diameter: 0.008)]), material: \"a\"),\n    ],\n    placement: Some((grain_diameter: 0.008)),\n)\n";
 
@@ -305,5 +410,47 @@ mod tests {
         // A field left at its default points at the enclosing value.
         assert_eq!(map.locate("pieces[0].kind.HexLayer.gap"), Some((5, 19)));
         assert_eq!(map.locate("nowhere"), None);
+    }
+
+    const SCENARIO: &str = "(\n    name: \"s\",\n    studies: [\n        Theory((name: \"t\", lambdas: [1.0])),\n        Threshold((name: \"u\", tolerance: 1e-3)),\n    ],\n)\n";
+
+    /// A study's fields are found under the study's index, without its variant segment.
+    #[test]
+    fn newtype_variants_are_transparent_in_aliases() {
+        assert_eq!(
+            alias("studies[1].Threshold[0].tolerance").as_deref(),
+            Some("studies[1].tolerance")
+        );
+        assert_eq!(alias("pieces[0].kind.HexLayer.nx"), None);
+        let map = FieldMap::new(SCENARIO);
+        assert_eq!(map.locate("studies[1].tolerance"), Some((5, 42)));
+        assert_eq!(
+            map.locate("studies[1].Threshold[0].tolerance"),
+            Some((5, 42))
+        );
+        // Ambiguous suffixes resolve to the first in the text, whatever the map's order.
+        assert_eq!(map.locate("name"), Some((2, 11)));
+    }
+
+    /// `set` replaces a written value, adds a missing field, creates missing structs, and says
+    /// why when it cannot.
+    #[test]
+    fn values_are_set_where_written_or_added() {
+        let t = set(SCENARIO, "studies[1].tolerance", "5e-4").unwrap();
+        assert!(t.contains("tolerance: 5e-4)"), "{t}");
+        let t = set(SCENARIO, "studies[0].f_over_w", "(0.5, 2.0, 3)").unwrap();
+        assert!(
+            t.contains("Theory((f_over_w: (0.5, 2.0, 3), name: \"t\""),
+            "{t}"
+        );
+        let t = set(SCENARIO, "control.step", "Auto(safety: 0.5)").unwrap();
+        assert!(
+            t.starts_with("(control: (step: Auto(safety: 0.5)), "),
+            "{t}"
+        );
+        let t = set(SCENARIO, "name", "\"other\"").unwrap();
+        assert!(t.contains("name: \"other\","), "{t}");
+        assert!(set(SCENARIO, "studies[0].lambdas.x", "1").is_err());
+        assert!(set(SCENARIO, "control.a-b", "1").is_err());
     }
 }

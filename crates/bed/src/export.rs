@@ -6,7 +6,6 @@
 //! ParaView, open `*_spheres.vtp`, apply *Glyph* (type Sphere, scale array `diameter`, scale factor
 //! 1, no orientation) to see the spheres; `*_walls.vtp` shows as surfaces directly.
 
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -15,6 +14,7 @@ use glam::DVec3;
 use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
 use crate::spec::{BedSpec, PieceKind, PieceSpec, SphereSpec};
+use crate::vtk::{data_array, fmt_f, fmt_v};
 
 fn io_err(file: &Path) -> impl Fn(std::io::Error) -> BedError + '_ {
     move |e| BedError::Io {
@@ -327,51 +327,6 @@ fn wall_faces(wall: &Wall, middle: DVec3, half: f64, pts: &mut Vec<DVec3>) -> Ve
         }
     }
     faces
-}
-
-/// A number that reads back exactly (shortest round-trip form, exponent notation).
-fn fmt_f(x: f64) -> String {
-    format!("{x:e}")
-}
-
-fn fmt_v(v: DVec3) -> String {
-    format!("{:e} {:e} {:e}", v.x, v.y, v.z)
-}
-
-/// One ASCII `<DataArray>`, values eight to a line.
-fn data_array(
-    w: &mut impl Write,
-    ty: &str,
-    name: &str,
-    components: usize,
-    values: impl Iterator<Item = String>,
-) -> std::io::Result<()> {
-    let comps = if components > 1 {
-        format!(r#" NumberOfComponents="{components}""#)
-    } else {
-        String::new()
-    };
-    writeln!(
-        w,
-        r#"        <DataArray type="{ty}" Name="{name}"{comps} format="ascii">"#
-    )?;
-    let mut line = String::new();
-    for (i, v) in values.enumerate() {
-        if i % 8 == 0 {
-            if !line.is_empty() {
-                writeln!(w, "{line}")?;
-                line.clear();
-            }
-            line.push_str("          ");
-        } else {
-            line.push(' ');
-        }
-        let _ = write!(line, "{v}");
-    }
-    if !line.is_empty() {
-        writeln!(w, "{line}")?;
-    }
-    writeln!(w, "        </DataArray>")
 }
 
 /// The XML head of a VTK PolyData file with one piece of the given counts.

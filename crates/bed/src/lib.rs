@@ -61,6 +61,7 @@ pub mod rng;
 mod search;
 pub mod spec;
 mod validate;
+pub mod vtk;
 mod walls;
 
 pub use bed::{Bed, PieceSpan, Spheres, Wall, WallShape};

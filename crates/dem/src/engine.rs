@@ -259,6 +259,12 @@ impl<L: ContactLaw> Engine<L> {
         self.bodies.load[i].force
     }
 
+    /// The external forces on body i at the last evaluation (N): their mean over the kick they
+    /// feed (see [`ExternalForce`]).
+    pub fn external_force(&self, i: usize) -> DVec3 {
+        self.forcing.external.get(i).copied().unwrap_or(DVec3::ZERO)
+    }
+
     /// Open contacts of body i with fixed spheres and walls that carry history.
     pub fn contacts_with_history(&self, i: usize) -> usize {
         if L::HAS_HISTORY {

@@ -29,6 +29,9 @@ pub struct TrajectorySample {
     pub velocity: DVec3,
     /// Angular velocity (rad/s).
     pub angular_velocity: DVec3,
+    /// Sum of the contact forces on the body (N): the loads of the last evaluation without the
+    /// external forces (and without gravity).
+    pub contact_force: DVec3,
 }
 
 /// One sample of the energy account (J); the balance is their signed sum with the initial

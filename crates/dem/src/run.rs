@@ -39,6 +39,7 @@ impl Sampler<'_> {
                     position: e.position(b),
                     velocity: e.velocity(b),
                     angular_velocity: e.angular_velocity(b),
+                    contact_force: e.force(b) - e.external_force(b),
                 });
             }
             self.next_trajectory += every;

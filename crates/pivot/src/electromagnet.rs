@@ -190,6 +190,17 @@ pub fn position_at(pivot: &Pivot, theta: f64) -> (f64, f64) {
     (mid.sin() * s, mid.cos() * s)
 }
 
+/// The pivot angle θ (rad) of a tracked centre displaced (x, z) from rest (m, along
+/// `pivot.downstream` and `pivot.up`): the angle of the point of the rolling circle nearest to
+/// it, θ = atan2(z + R sin θ0, R cos θ0 − x), the inverse of [`position_at`] on the circle
+/// (x = R (cos θ0 − cos θ), z = R (sin θ − sin θ0)) and well defined for a noisy point, even at
+/// rest.
+pub fn theta_of_position(pivot: &Pivot, x: f64, z: f64) -> f64 {
+    let r = pivot.path_radius;
+    let (s, c) = pivot.theta0.sin_cos();
+    (z + r * s).atan2(r * c - x)
+}
+
 fn check_samples(samples: &[(f64, f64, f64)]) -> Result<()> {
     if samples.len() < 3 {
         return Err(PivotError::BadInput {

@@ -504,3 +504,24 @@ fn relative_constant_fit_by_hand() {
     assert!((fit.ci95.1 - fit.c - 4.302_653 * fit.standard_error).abs() < 1e-6 * fit.c);
     assert!(fit_constant_relative(&[(0.0, 1.0), (1.0, 1.0)]).is_err());
 }
+
+/// The tracked angle inverts the position on the rolling circle to rounding (1e-12 rad), from
+/// rest to the landing, and a point off the circle takes the angle of its nearest circle point.
+#[test]
+fn the_tracked_angle_inverts_the_position() {
+    use entrain_pivot::electromagnet::{position_at, theta_of_position};
+    let pivot = pivot();
+    for k in 0..=20 {
+        let theta = pivot.theta0 + (pivot.theta_landing - pivot.theta0) * k as f64 / 20.0;
+        let (x, z) = position_at(&pivot, theta);
+        assert!(
+            (theta_of_position(&pivot, x, z) - theta).abs() < 1e-12,
+            "{k}"
+        );
+        // Radially off the circle by 1 % of R: the same angle.
+        let (s, c) = theta.sin_cos();
+        let out = 0.01 * pivot.path_radius;
+        let back = theta_of_position(&pivot, x - out * c, z + out * s);
+        assert!((back - theta).abs() < 1e-12, "{k}: {back} vs {theta}");
+    }
+}

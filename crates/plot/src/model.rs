@@ -159,6 +159,9 @@ pub struct Series {
     pub marker: Marker,
     /// Line pattern for `Line` and `LinePoints`.
     pub dash: Dash,
+    /// Marker size relative to the default (1): smaller markers keep a dense grid of points
+    /// apart. The legend draws the marker at its default size.
+    pub marker_scale: f64,
     /// Abscissae (data units). Non-finite entries are skipped.
     pub x: Vec<f64>,
     /// Ordinates (data units), same length as `x`. Non-finite entries are skipped.
@@ -174,6 +177,7 @@ impl Series {
             colour: 0,
             marker: Marker::Circle,
             dash: Dash::Solid,
+            marker_scale: 1.0,
             x,
             y,
         }
@@ -213,6 +217,16 @@ impl Series {
     #[must_use]
     pub fn with_dash(mut self, dash: Dash) -> Self {
         self.dash = dash;
+        self
+    }
+
+    /// The same series with markers `scale` times the default size (finite and > 0; others
+    /// keep the default).
+    #[must_use]
+    pub fn with_marker_scale(mut self, scale: f64) -> Self {
+        if scale.is_finite() && scale > 0.0 {
+            self.marker_scale = scale;
+        }
         self
     }
 }

@@ -5,8 +5,8 @@
 
 use entrain_contact::{ContactLaw, LawSpec, LawVisitor};
 use entrain_dem::{
-    Engine as DemEngine, ExternalForce, FixedSpheres, Goal, Outcome, Recorders, RunControl, Stop,
-    Wall, Watch,
+    Engine as DemEngine, ExternalForce, FixedSpheres, Goal, Outcome, Recorders, RunControl,
+    StepLimit, Stop, Wall, Watch,
 };
 use entrain_pivot::Pivot;
 use glam::DVec3;
@@ -86,19 +86,38 @@ impl<R, F: FnOnce(&dyn Response) -> Result<R, RunnerError>> SceneUser for AsResp
     }
 }
 
-/// Builds and settles the DEM scene of a scenario with `law` and `control`.
-pub fn build<L: ContactLaw>(
-    law: L,
-    ctx: &Context,
-    control: &Control,
-) -> Result<DemScene<L>, RunnerError> {
-    let bed = &ctx.bed;
+/// The DEM step of a scenario and the stability limit it comes from, as a run would resolve
+/// them (the grain at rest on its supports, before settling); nothing is simulated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// The step (s).
+    pub dt: f64,
+    /// The stability limit and what sets it.
+    pub limit: StepLimit,
+}
+
+/// The step a run of `ctx` would take (see [`StepInfo`]); errors as a run's start would give.
+pub fn step_info(ctx: &Context) -> Result<StepInfo, RunnerError> {
+    struct Info<'a>(&'a Context);
+    impl LawVisitor for Info<'_> {
+        type Output = Result<StepInfo, RunnerError>;
+        fn visit<L: ContactLaw>(self, law: L) -> Self::Output {
+            let mut engine = unsettled(law, self.0, &self.0.control);
+            let dt = engine.resolve()?;
+            let limit = engine.stability_limit(self.0.control.coordination);
+            Ok(StepInfo { dt, limit })
+        }
+    }
+    ctx.law.build(Info(ctx))?
+}
+
+/// The engine of a scenario with the grain placed at rest, its step policy not yet resolved.
+fn unsettled<L: ContactLaw>(law: L, ctx: &Context, control: &Control) -> DemEngine<L> {
     let placement = ctx.placement();
-    let pivot = ctx.pivot;
     let gravity = DVec3::new(0.0, 0.0, -ctx.gravity);
-    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(bed), gravity, control.step)
+    let mut engine = DemEngine::new(law, FixedSpheres::from_bed(&ctx.bed), gravity, control.step)
         .with_coordination(control.coordination);
-    for w in Wall::from_bed(bed) {
+    for w in Wall::from_bed(&ctx.bed) {
         engine.add_wall(w);
     }
     engine.add_sphere(
@@ -107,6 +126,17 @@ pub fn build<L: ContactLaw>(
         ctx.density,
     );
     engine.set_scheme(control.scheme);
+    engine
+}
+
+/// Builds and settles the DEM scene of a scenario with `law` and `control`.
+pub fn build<L: ContactLaw>(
+    law: L,
+    ctx: &Context,
+    control: &Control,
+) -> Result<DemScene<L>, RunnerError> {
+    let (bed, placement, pivot) = (&ctx.bed, ctx.placement(), ctx.pivot);
+    let mut engine = unsettled(law, ctx, control);
     // The step is fixed here, from the grain at rest on its supports (before settling).
     engine.resolve()?;
     engine.run_for(control.settle_s)?;
@@ -208,5 +238,17 @@ impl<L: ContactLaw> Response for DemScene<L> {
 
     fn dt(&self) -> Option<f64> {
         Some(self.engine.dt())
+    }
+
+    /// The pulse, then the time to decide: a fraction of t_ff below the crest, and for k
+    /// pockets the travel and the coming to rest (each pocket about half a t_ff).
+    fn trial_cost(&self, pulse: &Pulse, decide: Option<&Level>) -> f64 {
+        let t_ff = Units::of(&self.pivot).t_ff;
+        let after = match decide {
+            Some(Level::Pockets { k, .. }) => (0.5 * *k as f64 + 0.3) * t_ff,
+            Some(_) => 0.1 * t_ff,
+            None => 0.5 * t_ff,
+        };
+        (pulse.duration + after) / self.engine.dt()
     }
 }

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use entrain_plot::{
-    Curve, Dash, EnergyPanel, Figure, Series, fig9_force_duration, fig10_impulse, fig11_energy,
-    work_precision,
+    Curve, Dash, EnergyPanel, Figure, Orientation, RefLine, Series, fig9_force_duration,
+    fig10_impulse, fig11_energy, work_precision,
 };
 
 use crate::RunnerError;
@@ -16,8 +16,7 @@ use crate::results::{Case, Kind, Row};
 use crate::studies::EnergyHistory;
 
 /// The label of Fig. 10's impulse axis: which impulse is plotted.
-pub const IMPULSE_AXIS: &str =
-    "normalised impulse Iₙₒᵣₘ = ∫F dt/(W tff) (Fₙₒᵣₘ·Tₙₒᵣₘ for a rectangular pulse)";
+pub const IMPULSE_AXIS: &str = "normalised impulse Iₙₒᵣₘ = ∫F dt /(W t_ff)";
 
 /// Writes every figure the rows and records allow; returns the files.
 pub fn write_all(
@@ -37,11 +36,29 @@ pub fn write_all(
         files.extend([w.svg, w.png]);
         let mut fig = decorate(fig10_impulse(&points(&curves, true), &[]), &curves, true);
         fig.y.quantity = IMPULSE_AXIS.into();
+        // From zero: a range fitted to the data would magnify the near-constancy of the
+        // impulse that the figure is about.
+        let top = curves
+            .iter()
+            .flat_map(|l| l.dem.iter().chain(&l.exact).chain(&l.closed_form))
+            .map(|p| p.2)
+            .fold(0.0f64, f64::max);
+        if top > 0.0 {
+            fig.y = fig.y.with_range(0.0, 1.1 * top);
+        }
         let w = fig.write(out.join("fig10_impulse"))?;
         files.extend([w.svg, w.png]);
     }
     if !energies.is_empty() {
-        let w = fig11_energy(&energy_panels(energies)).write(out.join("fig11_energy"))?;
+        let mut panels = fig11_energy(&energy_panels(energies));
+        for (fig, h) in panels.figures.iter_mut().zip(energies) {
+            fig.ref_lines.push(RefLine {
+                orientation: Orientation::Vertical,
+                value: h.pulse_end,
+                label: "pulse ends".into(),
+            });
+        }
+        let w = panels.write(out.join("fig11_energy"))?;
         files.extend([w.svg, w.png]);
     }
     let precision = work_precision_curves(rows);
@@ -197,7 +214,7 @@ fn work_precision_curves(rows: &[Row]) -> Vec<Curve> {
             continue;
         };
         let name = match r.id.case {
-            Some(Case::Stiffness(_)) => "stiffness series (default step)".to_string(),
+            Some(Case::Stiffness { .. }) => "stiffness series (default step)".to_string(),
             Some(Case::Step { scheme, .. }) => format!("{scheme:?} (step series)"),
             _ => continue,
         };

@@ -61,6 +61,14 @@ pub enum RunnerError {
         /// What is wrong, with the valid range.
         message: String,
     },
+    /// A run cannot be resumed from what is in its output folder.
+    #[error("{}: cannot resume: {message}", path.display())]
+    Resume {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
     /// The output folder exists and `--force`/`--resume` was not given.
     #[error("{} exists; pass --force to overwrite or --resume to continue", path.display())]
     OutputExists {

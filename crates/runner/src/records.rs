@@ -17,8 +17,8 @@ fn create_dir(dir: &Path) -> Result<(), RunnerError> {
     })
 }
 
-/// Writes `runs/<name>_trajectory.csv`, `_energy.csv`, `_contacts.csv` and, with `vtk`,
-/// `vtk/<name>_NNNN.vtp` (the bed and the grain at each sample); returns the files written.
+/// Writes `runs/<name>_trajectory.csv`, `_energy.csv`, `_contacts.csv` and, with `vtk`, the
+/// VTK files of `vtk/` (see [`frames`]); returns the files written.
 pub fn write<L: ContactLaw>(
     out: &Path,
     name: &str,
@@ -27,6 +27,7 @@ pub fn write<L: ContactLaw>(
     energy_scale: f64,
     vtk: bool,
     bed: &entrain_bed::Bed,
+    density: f64,
 ) -> Result<Vec<PathBuf>, RunnerError> {
     let dir = out.join("runs");
     create_dir(&dir)?;
@@ -41,7 +42,7 @@ pub fn write<L: ContactLaw>(
         written.push(path);
     }
     if vtk {
-        written.extend(frames(&out.join("vtk"), name, outcome, bed)?);
+        written.extend(frames(&out.join("vtk"), name, outcome, bed, density)?);
     }
     Ok(written)
 }
@@ -118,30 +119,84 @@ fn contacts(outcome: &Outcome) -> String {
     c
 }
 
-/// One `.vtp` file per trajectory sample: the bed with the grain where it was.
+/// The run for ParaView (and VTK, meshio): `vtk/<name>_bed.vtu`, the fixed spheres once
+/// (point data `diameter` m, `material` index into the bed's materials, `role` 0 fixed);
+/// `vtk/<name>_NNNN.vtu`, the grain at each trajectory sample (`diameter`, `density` kg/m³,
+/// `material` −1 — the grain's material is its density —, `role` 2, `velocity` m/s,
+/// `angular_velocity` rad/s, `contact_force` N); and `vtk/<name>.pvd`, the frames with their
+/// times (s from the start of the pulse), which ParaView plays as an animation. Show the spheres
+/// with the Glyph filter (Sphere, scale by `diameter`, factor 1).
 fn frames(
     dir: &Path,
     name: &str,
     outcome: &Outcome,
     bed: &entrain_bed::Bed,
+    density: f64,
 ) -> Result<Vec<PathBuf>, RunnerError> {
+    use entrain_bed::vtk::{PointCloud, write_pvd};
     create_dir(dir)?;
-    let mut written = vec![];
-    let mut frame = bed.clone();
-    for (k, s) in outcome.records.trajectory.iter().enumerate() {
-        if let Some(p) = frame.placement.as_mut() {
-            p.pocket.rest = s.position;
-        }
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunnerError::Io { path, source }
+    };
+    let write = |path: &Path, cloud: &PointCloud| -> Result<(), RunnerError> {
         let mut buf = vec![];
-        let path = dir.join(format!("{name}_{k:04}.vtp"));
-        frame
-            .write_vtp_spheres(&mut buf)
-            .map_err(|source| RunnerError::Io {
-                path: path.clone(),
-                source,
-            })?;
-        write_atomic(&path, &buf)?;
+        cloud.write_vtu(&mut buf).map_err(io(path))?;
+        write_atomic(path, &buf)
+    };
+    let mut written = vec![];
+    let fixed = &bed.fixed;
+    let path = dir.join(format!("{name}_bed.vtu"));
+    write(
+        &path,
+        &PointCloud {
+            points: fixed.centres().to_vec(),
+            scalars: vec![(
+                "diameter".into(),
+                fixed.radii().iter().map(|r| 2.0 * r).collect(),
+            )],
+            integers: vec![
+                (
+                    "material".into(),
+                    fixed.materials().iter().map(|&m| i32::from(m)).collect(),
+                ),
+                ("role".into(), vec![0; fixed.len()]),
+            ],
+            vectors: vec![],
+        },
+    )?;
+    written.push(path);
+    let diameter = bed
+        .placement
+        .as_ref()
+        .map_or(f64::NAN, |p| p.grain_diameter());
+    let mut collection = vec![];
+    for (k, s) in outcome.records.trajectory.iter().enumerate() {
+        let file = format!("{name}_{k:04}.vtu");
+        let path = dir.join(&file);
+        write(
+            &path,
+            &PointCloud {
+                points: vec![s.position],
+                scalars: vec![
+                    ("diameter".into(), vec![diameter]),
+                    ("density".into(), vec![density]),
+                ],
+                integers: vec![("material".into(), vec![-1]), ("role".into(), vec![2])],
+                vectors: vec![
+                    ("velocity".into(), vec![s.velocity]),
+                    ("angular_velocity".into(), vec![s.angular_velocity]),
+                    ("contact_force".into(), vec![s.contact_force]),
+                ],
+            },
+        )?;
+        collection.push((s.time, file));
         written.push(path);
     }
+    let path = dir.join(format!("{name}.pvd"));
+    let mut buf = vec![];
+    write_pvd(&mut buf, &collection).map_err(io(&path))?;
+    write_atomic(&path, &buf)?;
+    written.push(path);
     Ok(written)
 }

@@ -62,7 +62,16 @@ pub trait Response: Sync {
     fn dt(&self) -> Option<f64> {
         None
     }
+
+    /// A rough cost of one [`Response::respond`], in DEM steps (an analytic model's answer
+    /// costs about one): what progress bars and shards weigh units by.
+    fn trial_cost(&self, _pulse: &Pulse, _decide: Option<&Level>) -> f64 {
+        1.0
+    }
 }
+
+/// Trials a threshold search takes, about: the bracket and a bisection to 1e-3.
+pub const SEARCH_TRIALS: f64 = 10.0;
 
 /// The exact rolling model of the pocket (paper Eqs. 2–6 without linearisation).
 #[derive(Debug, Clone, Copy)]

@@ -41,13 +41,49 @@ pub struct Summary {
     pub wall_s: f64,
 }
 
-/// The output folder of a run: the option, else the scenario's, else `out/<name>`.
+/// The output folder of a run: the option (a command-line path, relative to the working
+/// directory), else the scenario's `outputs.dir` (a path in the scenario, relative to its
+/// folder), else `out/<name>` in the working directory.
 pub fn output_dir(loaded: &Loaded, options: &RunOptions) -> PathBuf {
+    let base = loaded
+        .context
+        .file
+        .parent()
+        .unwrap_or(std::path::Path::new(""));
     options
         .out
         .clone()
-        .or_else(|| loaded.scenario.outputs.dir.clone().map(PathBuf::from))
+        .or_else(|| {
+            loaded
+                .scenario
+                .outputs
+                .dir
+                .as_ref()
+                .map(|d| tidy(&base.join(d)))
+        })
         .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name))
+}
+
+/// `a/b/../c` as `a/c`, lexically (no file system access): the folder a user reads in messages.
+fn tidy(path: &std::path::Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    if out.as_os_str().is_empty() {
+        PathBuf::from(".")
+    } else {
+        out
+    }
 }
 
 /// Runs every study of a scenario; see [`RunOptions`].
@@ -66,7 +102,8 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
         out.clone(),
         ResultsFile::open(&results_path, options.resume)?,
         options.quiet,
-    );
+    )
+    .with_plots(loaded.scenario.outputs.plots);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()

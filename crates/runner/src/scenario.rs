@@ -57,7 +57,8 @@ pub enum Source<T> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Outputs {
-    /// Output folder (relative to the working directory); default `out/<name>`.
+    /// Output folder, relative to the scenario file's folder like every path in a scenario;
+    /// default `out/<name>` in the working directory.
     pub dir: Option<String>,
     /// Write the figures (SVG and PNG).
     pub plots: bool,
@@ -116,19 +117,97 @@ fn read_ron<T: serde::de::DeserializeOwned>(
 
 /// Reads, parses, resolves and validates a scenario file (nothing is run).
 pub fn load(path: &Path) -> Result<Loaded, RunnerError> {
-    let (scenario, text): (Scenario, String) = read_ron(path, "scenario")?;
+    load_with(path, &[])
+}
+
+/// A value of the scenario set from outside the file: `path=value` as the command line's
+/// `--set control.step=Auto(safety: 0.5)` gives it (paths as in error messages:
+/// `studies[1].tolerance`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Override {
+    /// The field.
+    pub path: String,
+    /// Its value, RON text.
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once('=') {
+            Some((path, value)) if !path.trim().is_empty() && !value.trim().is_empty() => {
+                Ok(Override {
+                    path: path.trim().into(),
+                    value: value.trim().into(),
+                })
+            }
+            _ => Err(format!(
+                "`{s}`: write PATH=VALUE, e.g. control.step=Auto(safety: 0.5) or studies[1].tolerance=1e-4"
+            )),
+        }
+    }
+}
+
+/// Reads a scenario file with `overrides` applied to its text, then resolves and validates it
+/// as [`load`] does. Errors point into the text as overridden.
+pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, RunnerError> {
+    let mut text = std::fs::read_to_string(path).map_err(|source| RunnerError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    for o in overrides {
+        text = entrain_base::ron::set(&text, &o.path, &o.value).map_err(|message| {
+            RunnerError::Scenario {
+                file: path.display().to_string(),
+                location: None,
+                field: o.path.clone(),
+                message: format!("--set {}={}: {message}", o.path, o.value),
+            }
+        })?;
+    }
+    let scenario: Scenario =
+        entrain_base::ron::parse(&text).map_err(|e| RunnerError::Scenario {
+            file: path.display().to_string(),
+            location: Some((e.line, e.column)),
+            field: "scenario".into(),
+            message: e.message,
+        })?;
     let base = path.parent().unwrap_or(Path::new("."));
     let err = |field: &str, message: String| locate_error(path, &text, field, message);
+    // A part in a file of its own: a file that cannot be read is the scenario's error, at the
+    // line that names it, with the path it resolved to.
+    let unreadable = |field: &str, file: &Path, e: &dyn std::fmt::Display| {
+        err(
+            field,
+            format!(
+                "cannot read {} (resolved from the scenario's folder): {e}",
+                file.display()
+            ),
+        )
+    };
     let law = match &scenario.law {
         Source::Inline(l) => *l,
-        Source::Path(p) => read_ron(&base.join(p), "law")?.0,
+        Source::Path(p) => {
+            let file = base.join(p);
+            if let Err(e) = std::fs::metadata(&file) {
+                return Err(unreadable("law", &file, &e));
+            }
+            read_ron(&file, "law")?.0
+        }
     };
     law.validate().map_err(|e| err("law", format!("{e}")))?;
     let bed = match &scenario.bed {
         Source::Inline(spec) => spec
             .build_in(base)
             .map_err(|e| err("bed", format!("{e}")))?,
-        Source::Path(p) => entrain_bed::load(base.join(p))?,
+        Source::Path(p) => {
+            let file = base.join(p);
+            if let Err(e) = std::fs::metadata(&file) {
+                return Err(unreadable("bed", &file, &e));
+            }
+            entrain_bed::load(&file)?
+        }
     };
     let Some(placement) = bed.placement.as_ref() else {
         return Err(err(
@@ -189,10 +268,32 @@ fn common(s: &Scenario, file: &Path, text: &str) -> Result<(), RunnerError> {
     check(!s.studies.is_empty(), "studies", "give at least one study")
 }
 
+/// A study's error about one of its fields, located under the study's own entry
+/// (`studies[i].field`): field names repeat from study to study.
+fn scoped(e: RunnerError, l: &Loaded, i: usize) -> RunnerError {
+    match e {
+        RunnerError::Scenario {
+            file,
+            field,
+            message,
+            ..
+        } if file == l.context.file.display().to_string() => {
+            let field = format!("studies[{i}].{field}");
+            RunnerError::Scenario {
+                location: entrain_base::ron::FieldMap::new(&l.context.text).locate(&field),
+                file,
+                field,
+                message,
+            }
+        }
+        other => other,
+    }
+}
+
 /// Each study's own fields, and the names of all.
 fn studies(l: &Loaded) -> Result<(), RunnerError> {
     let mut names = std::collections::HashSet::new();
-    for study in &l.scenario.studies {
+    for (i, study) in l.scenario.studies.iter().enumerate() {
         let name = study.name();
         if name.contains([',', '\n', '\r']) {
             return Err(l.error(
@@ -203,7 +304,10 @@ fn studies(l: &Loaded) -> Result<(), RunnerError> {
         if !names.insert(name.to_string()) {
             return Err(l.error("studies", format!("two studies are named {name:?}")));
         }
-        study.spec().check(&l.context)?;
+        study
+            .spec()
+            .check(&l.context)
+            .map_err(|e| scoped(e, l, i))?;
     }
     Ok(())
 }

@@ -5,9 +5,9 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::RunnerError;
@@ -19,6 +19,7 @@ pub struct Sink {
     results: Mutex<ResultsFile>,
     out: PathBuf,
     quiet: bool,
+    plots: bool,
     files: Mutex<Vec<PathBuf>>,
 }
 
@@ -29,8 +30,20 @@ impl Sink {
             results: Mutex::new(results),
             out,
             quiet,
+            plots: true,
             files: Mutex::new(vec![]),
         }
+    }
+
+    /// The same sink, writing figures or not (`outputs.plots`).
+    pub fn with_plots(mut self, plots: bool) -> Self {
+        self.plots = plots;
+        self
+    }
+
+    /// Whether studies write their figures.
+    pub fn plots(&self) -> bool {
+        self.plots
     }
 
     /// The output folder.
@@ -56,18 +69,22 @@ impl Sink {
     /// Runs `compute` for every unit in parallel and returns their rows in the units' order.
     /// A unit whose key is already in `results.csv` (a resumed run) is not computed again: its
     /// stored values are taken with the identity `id` gives it. Each new row is appended as soon
-    /// as it is done.
+    /// as it is done. `cost` estimates each unit's work in any unit common to the study (DEM
+    /// steps, say): the progress bar advances by it, so its ETA holds when units differ a lot.
     pub fn units<U: Sync>(
         &self,
         study: &str,
         units: &[U],
         id: impl Fn(&U) -> Id + Sync,
+        cost: impl Fn(&U) -> f64 + Sync,
         compute: impl Fn(&U) -> Result<Measured, RunnerError> + Sync,
     ) -> Result<Vec<Row>, RunnerError> {
-        let progress = Progress::new(study, units.len(), self.quiet);
-        units
+        let weights: Vec<u64> = units.iter().map(|u| weight(cost(u))).collect();
+        let progress = self.progress(study, weights.iter().sum(), units.len());
+        let rows = units
             .par_iter()
-            .map(|u| {
+            .zip(&weights)
+            .map(|(u, &w)| {
                 let id = id(u);
                 let stored = self
                     .results
@@ -83,49 +100,38 @@ impl Sink {
                         row
                     }
                 };
-                progress.tick();
+                progress.inc(w);
                 Ok(row)
             })
-            .collect()
+            .collect();
+        progress.finish_and_clear();
+        rows
+    }
+
+    /// A progress bar on stderr for a study of more than a few units; hidden when quiet or
+    /// when stderr is not a terminal.
+    fn progress(&self, study: &str, total: u64, units: usize) -> ProgressBar {
+        if self.quiet || units <= 3 || !std::io::stderr().is_terminal() {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        let style = ProgressStyle::with_template(
+            "{prefix}: [{bar:30}] {percent:>3} % of the work, {elapsed} elapsed, ETA {eta}",
+        )
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+        bar.set_style(style);
+        bar.set_prefix(format!("{study} ({units} units)"));
+        bar
     }
 }
 
-/// Progress on stderr for studies of more than a few units: done/total and an ETA; silent when
-/// stderr is not a terminal or when asked.
-struct Progress {
-    name: String,
-    total: usize,
-    done: AtomicUsize,
-    start: Instant,
-    show: bool,
-}
-
-impl Progress {
-    fn new(name: &str, total: usize, quiet: bool) -> Self {
-        Self {
-            name: name.into(),
-            total,
-            done: AtomicUsize::new(0),
-            start: Instant::now(),
-            show: !quiet && total > 3 && std::io::stderr().is_terminal(),
-        }
-    }
-
-    fn tick(&self) {
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if self.show {
-            let el = self.start.elapsed().as_secs_f64();
-            let eta = el / done as f64 * (self.total - done) as f64;
-            eprint!(
-                "\r{}: {done}/{} ({:.0} %), {el:.1} s, ETA {eta:.1} s   ",
-                self.name,
-                self.total,
-                100.0 * done as f64 / self.total as f64
-            );
-            if done == self.total {
-                eprintln!();
-            }
-        }
+/// A unit's cost as a progress increment: at least 1, so every unit moves the bar.
+fn weight(cost: f64) -> u64 {
+    if cost.is_finite() && cost > 1.0 {
+        cost.min(1e15) as u64
+    } else {
+        1
     }
 }
 

@@ -32,11 +32,54 @@ pub struct Run<'a> {
 
 /// Writes `out/summary.json`; returns its path.
 pub fn write(out: &Path, loaded: &Loaded, run: &Run<'_>) -> Result<PathBuf, RunnerError> {
+    let c = &loaded.context;
+    let (p, u, pl) = (&c.pivot, &c.units, c.placement());
+    let radii = |r: &[f64]| {
+        let d = r.iter().map(|r| 2.0 * r);
+        serde_json::json!({
+            "count": r.len(),
+            "diameter_min_m": d.clone().fold(f64::INFINITY, f64::min),
+            "diameter_max_m": d.fold(f64::NEG_INFINITY, f64::max),
+        })
+    };
     let summary = serde_json::json!({
-        "software": format!("entrain {}", env!("CARGO_PKG_VERSION")),
-        "scenario_file": loaded.context.file.display().to_string(),
+        "software": {
+            "name": "entrain",
+            "version": env!("CARGO_PKG_VERSION"),
+            "commit": env!("ENTRAIN_COMMIT"),
+        },
+        "finished_utc": humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+        "output_folder": out.display().to_string(),
+        "scenario_file": c.file.display().to_string(),
         "scenario": serde_json::to_value(&loaded.scenario).unwrap_or(serde_json::Value::Null),
-        "law": loaded.context.law.name(),
+        "law": {
+            "name": c.law.name(),
+            "parameters": serde_json::to_value(c.law).unwrap_or(serde_json::Value::Null),
+        },
+        "bed": {
+            "fixed": radii(c.bed.fixed.radii()),
+            "mobile": radii(c.bed.mobile.radii()),
+            "walls": c.bed.walls.len(),
+            "pockets": c.bed.pockets.len(),
+            "materials": c.bed.materials,
+        },
+        "grain": {
+            "diameter_m": pl.grain_diameter(),
+            "density_kg_m3": c.density,
+            "mass_kg": p.mass,
+            "pocket_index": pl.pocket_index,
+            "supports": pl.pocket.supports,
+        },
+        "pocket": {
+            "theta0_rad": p.theta0,
+            "theta0_deg": p.theta0.to_degrees(),
+            "pivot_radius_m": p.path_radius,
+            "modified_mass_kg": p.modified_mass,
+            "static_threshold_f_over_w": p.static_threshold(),
+            "weight_n": u.weight,
+            "free_fall_time_s": u.t_ff,
+            "gravity_m_s2": c.gravity,
+        },
         "wall_time_s": run.wall_s,
         "threads": run.threads,
         "studies": run.studies.iter().map(|s| serde_json::json!({"name": s.name, "rows": s.rows, "wall_time_s": s.wall_s})).collect::<Vec<_>>(),

@@ -56,6 +56,11 @@ impl Reach {
         model: &dyn Response,
     ) -> Result<Vec<Row>, RunnerError> {
         let u = &ctx.units;
+        let pulse = |f: f64| Pulse {
+            shape: ctx.pulse,
+            force: u.force(f),
+            duration: u.duration(self.t_norm),
+        };
         sink.units(
             &self.name,
             &self.f_over_w,
@@ -67,13 +72,10 @@ impl Reach {
                 case: None,
                 key: format!("{}:{f}", model.engine().name()),
             },
+            |&f| model.trial_cost(&pulse(f), None),
             |&f| {
                 let t0 = Instant::now();
-                let pulse = Pulse {
-                    shape: ctx.pulse,
-                    force: u.force(f),
-                    duration: u.duration(self.t_norm),
-                };
+                let pulse = pulse(f);
                 let answer = model.respond(&pulse, None)?;
                 Ok(Measured {
                     f_over_w: Some(f),

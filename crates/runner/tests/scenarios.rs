@@ -145,30 +145,45 @@ impl Row {
     fn engine(&self) -> &str {
         self.col("engine")
     }
-    fn level(&self) -> &str {
-        self.col("level")
+    fn target(&self) -> &str {
+        self.col("target")
+    }
+    fn outcome(&self) -> &str {
+        self.col("outcome")
     }
 }
 
-/// The rows as CSV lines without their wall times.
-fn strip_wall(rows: &[Row]) -> Vec<String> {
+/// The rows' cells without their wall times.
+fn strip_wall(rows: &[Row]) -> Vec<Vec<String>> {
+    let wall = entrain_runner::results::COLUMNS
+        .iter()
+        .position(|c| *c == "wall_s")
+        .unwrap();
     rows.iter()
         .map(|r| {
             let mut c = r.cols.clone();
-            c[13] = String::new();
-            c.join(",")
+            c[wall] = String::new();
+            c
         })
         .collect()
 }
 
 fn read_rows(out: &Path) -> Vec<Row> {
-    std::fs::read_to_string(out.join("results.csv"))
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
         .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| Row {
-            line: l.to_string(),
-            cols: l.split(',').map(str::to_string).collect(),
+        .iter()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(header, entrain_runner::results::COLUMNS);
+    reader
+        .records()
+        .zip(text.lines().skip(1))
+        .map(|(r, line)| Row {
+            line: line.to_string(),
+            cols: r.unwrap().iter().map(str::to_string).collect(),
         })
         .collect()
 }
@@ -190,7 +205,7 @@ fn results_do_not_depend_on_the_thread_count_and_match_the_exact_model() {
             .iter()
             .find(|r| {
                 r.engine() == "pivot"
-                    && r.level() == d.level()
+                    && r.target() == d.target()
                     && r.num("f_over_w") == d.num("f_over_w")
             })
             .unwrap();
@@ -198,7 +213,7 @@ fn results_do_not_depend_on_the_thread_count_and_match_the_exact_model() {
         assert!(
             gap.abs() < 1.2e-3,
             "{} F/W {}: {gap:+e}",
-            d.level(),
+            d.target(),
             d.num("f_over_w")
         );
         assert!(d.col("converged") == "true" && d.num("runs") > 3.0);
@@ -222,7 +237,7 @@ fn an_existing_output_is_kept_and_a_resumed_run_recomputes_nothing() {
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let mut cut = lines[..lines.len() - 2].join("\n");
-    cut.push_str("\nthr,dem,crest,3e0");
+    cut.push_str("\nthr,threshold,dem,,crest,1e0,,3e0");
     std::fs::write(out.join("results.csv"), cut).unwrap();
     o.resume = true;
     let s = run(&loaded, &o).unwrap();
@@ -286,16 +301,40 @@ fn a_run_writes_its_records_and_vtk_frames() {
     assert_eq!(traj.lines().count(), 1 + 13, "{traj}");
     assert_eq!(energy.lines().count(), 1 + 13);
     assert!(traj.starts_with("t_s,x_m"));
-    let frames: Vec<_> = std::fs::read_dir(out.join("vtk"))
+    let mut files: Vec<_> = std::fs::read_dir(out.join("vtk"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
+    files.sort();
+    let frames: Vec<_> = files
+        .iter()
+        .filter(|f| f.to_string_lossy().contains("push_0"))
+        .collect();
     assert_eq!(frames.len(), 13);
-    let first = std::fs::read_to_string(&frames[0]).unwrap();
+    assert_eq!(files.len(), 13 + 2, "{files:?}");
+    let first = std::fs::read_to_string(frames[0]).unwrap();
     assert!(
-        first.contains("<VTKFile") && first.contains("PolyData"),
+        first.contains("<VTKFile") && first.contains("UnstructuredGrid"),
         "{first:.200}"
     );
+    for array in [
+        "velocity",
+        "angular_velocity",
+        "contact_force",
+        "density",
+        "diameter",
+    ] {
+        assert!(first.contains(&format!("Name=\"{array}\"")), "{array}");
+    }
+    // The collection lists every frame with its time, in order.
+    let pvd = std::fs::read_to_string(out.join("vtk/push.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet ").count(), 13);
+    assert!(
+        pvd.contains(r#"timestep="0e0" part="0" file="push_0000.vtu""#),
+        "{pvd}"
+    );
+    let bed = std::fs::read_to_string(out.join("vtk/push_bed.vtu")).unwrap();
+    assert!(bed.contains(r#"NumberOfPoints="256""#));
     // The energy residual stays small against the work done (the balance closes).
     let last = energy.lines().last().unwrap();
     let cols: Vec<f64> = last.split(',').map(|x| x.parse().unwrap()).collect();
@@ -333,7 +372,7 @@ fn the_chung_ooi_scenario_meets_its_references() {
         assert!(
             r.num("error") < bar,
             "{study} {}: {:e}",
-            r.level(),
+            r.col("key"),
             r.num("error")
         );
         checked += 1;
@@ -361,7 +400,7 @@ fn a_sweep_cell_over_the_crest_is_moved_whatever_its_lambda() {
         let (lambda, pockets) = (r.num("lambda_reached"), r.num("pockets"));
         let moved = pockets >= 1.0 || lambda >= 1.0;
         assert_eq!(
-            r.level(),
+            r.outcome(),
             if moved { "moved" } else { "rocked" },
             "{}",
             r.line

@@ -479,7 +479,13 @@ fn draw_series<DB: DrawingBackend>(
                     && q.1 >= yr.0 - eps_y
                     && q.1 <= yr.1 + eps_y
                 {
-                    draw_marker(screen, p.src.marker, round(pm.map(q)), col, k)?;
+                    draw_marker(
+                        screen,
+                        p.src.marker,
+                        round(pm.map(q)),
+                        col,
+                        k * p.src.marker_scale,
+                    )?;
                 }
             }
         }

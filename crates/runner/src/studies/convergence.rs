@@ -14,7 +14,7 @@ use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::{DemScene, SceneUser, with_scene};
 use crate::level::{Engine, Level};
-use crate::response::{Exact, Given, Response};
+use crate::response::{Exact, Given, Response, SEARCH_TRIALS};
 use crate::results::{Case, Id, Kind, Measured, Row};
 use crate::search::{Threshold, threshold};
 use crate::sink::{Sink, since};
@@ -58,14 +58,17 @@ pub fn with_stiffness(spec: &LawSpec, k: f64) -> Result<LawSpec, String> {
 }
 
 /// The case of a point, in the order steps (per scheme) then stiffness values.
-fn cases(spec: &ConvergenceSpec) -> Vec<Case> {
+fn cases(spec: &ConvergenceSpec, control_scheme: Scheme) -> Vec<Case> {
     let mut cases = vec![];
     for &scheme in &spec.schemes {
         for &fraction in &spec.dt_fractions {
             cases.push(Case::Step { scheme, fraction });
         }
     }
-    cases.extend(spec.stiffness.iter().map(|&k| Case::Stiffness(k)));
+    cases.extend(spec.stiffness.iter().map(|&stiffness| Case::Stiffness {
+        stiffness,
+        scheme: control_scheme,
+    }));
     cases
 }
 
@@ -149,11 +152,11 @@ impl SceneUser for Points<'_> {
         let limit = base.engine.stability_limit(control.coordination).dt;
         self.sink.units(
             &spec.name,
-            &cases(spec),
+            &cases(spec, control.scheme),
             |c| {
                 let (scheme, fraction, stiffness) = match *c {
                     Case::Step { scheme, fraction } => (scheme, Some(fraction), None),
-                    Case::Stiffness(k) => (control.scheme, None, Some(k)),
+                    Case::Stiffness { stiffness, scheme } => (scheme, None, Some(stiffness)),
                     _ => unreachable!("only steps and stiffness values"),
                 };
                 Id {
@@ -166,9 +169,22 @@ impl SceneUser for Points<'_> {
                 }
             },
             |c| {
+                // The crest search at this step: the base scene's cost over the step fraction.
+                let pulse = crate::units::Pulse {
+                    shape: ctx.pulse,
+                    force: self.force,
+                    duration: self.exact,
+                };
+                let scale = match *c {
+                    Case::Step { fraction, .. } => base.engine.dt() / (fraction * limit),
+                    _ => 1.0,
+                };
+                SEARCH_TRIALS * base.trial_cost(&pulse, Some(&Level::Crest)) * scale
+            },
+            |c| {
                 let t0 = Instant::now();
                 let (t, dt, scheme) = match *c {
-                    Case::Stiffness(k) => {
+                    Case::Stiffness { stiffness: k, .. } => {
                         let law =
                             with_stiffness(&ctx.law, k).map_err(|m| ctx.error("stiffness", m))?;
                         let (t, dt) = with_scene(ctx, &law, &control, Search { point: &self })?;

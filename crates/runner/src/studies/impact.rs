@@ -173,6 +173,7 @@ impl StudySpec for ImpactSpec {
                 }),
                 key: format!("impact:{vt}:{w}"),
             },
+            |_| 1.0,
             |&(vt, w)| setup.impact(self, vt, w),
         )?;
         Ok(Output {

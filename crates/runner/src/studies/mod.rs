@@ -30,8 +30,10 @@ pub struct Output {
 /// One run's energy record, for Fig. 11.
 #[derive(Debug, Clone)]
 pub struct EnergyHistory {
-    /// The run's name.
+    /// The panel's title: the run, its pulse and what it did.
     pub name: String,
+    /// When the pulse ended (s from its start), marked on the panel.
+    pub pulse_end: f64,
     /// The samples.
     pub samples: Vec<entrain_dem::EnergySample>,
     /// m g d (J), the scale of the figure's energies.
@@ -84,6 +86,19 @@ impl Study {
     /// The study's name.
     pub fn name(&self) -> &str {
         self.spec().name()
+    }
+
+    /// The study's kind, as written in a scenario.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Study::Threshold(_) => "Threshold",
+            Study::Theory(_) => "Theory",
+            Study::Sweep(_) => "Sweep",
+            Study::Run(_) => "Run",
+            Study::Electromagnet(_) => "Electromagnet",
+            Study::Convergence(_) => "Convergence",
+            Study::Impact(_) => "Impact",
+        }
     }
 }
 

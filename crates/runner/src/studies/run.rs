@@ -26,8 +26,13 @@ pub struct RunSpec {
     pub f_over_w: f64,
     /// Duration T/t_ff.
     pub t_norm: f64,
-    /// How long to simulate after the push ends, in t_ff (> 0).
+    /// How long to simulate after the push ends, in t_ff (> 0); with `until_rest`, the most.
     pub duration_tff: f64,
+    /// Go on after the push until the grain has come to rest (speed and spin below 1e-3 of
+    /// √(g d) and √(g/d) for 0.2 t_ff), at most `duration_tff`: the energy histories of
+    /// Fig. 11 then end settled. Default false.
+    #[serde(default)]
+    pub until_rest: bool,
     /// Trajectory and energy sampling interval, in t_ff (> 0). Default 0.01.
     #[serde(default = "default_sample")]
     pub sample_tff: f64,
@@ -112,7 +117,12 @@ impl SceneUser for WithDem<'_> {
             energies: Some(every),
             contacts: true,
         };
-        let (_, out) = scene.trial(&pulse, vec![], record)?;
+        let stops = if spec.until_rest {
+            vec![scene.at_rest()]
+        } else {
+            vec![]
+        };
+        let (_, out) = scene.trial(&pulse, stops, record)?;
         let files = crate::records::write(
             self.sink.out(),
             &spec.name,
@@ -121,6 +131,7 @@ impl SceneUser for WithDem<'_> {
             u.energy,
             spec.vtk,
             &ctx.bed,
+            ctx.density,
         )?;
         self.sink.wrote(files);
         let row = Row {
@@ -133,7 +144,11 @@ impl SceneUser for WithDem<'_> {
                 key: format!("run:{}", spec.name),
             },
             m: Measured {
-                outcome: Some(Observed::Pockets(out.pockets)),
+                outcome: Some(if out.crest_time.is_some() || out.pockets > 0 {
+                    Observed::Moved
+                } else {
+                    Observed::Rocked
+                }),
                 f_over_w: Some(spec.f_over_w),
                 t_s: Some(pulse.duration),
                 t_norm: Some(spec.t_norm),
@@ -148,8 +163,30 @@ impl SceneUser for WithDem<'_> {
                 ..Measured::default()
             },
         };
+        let moved = out.crest_time.is_some() || out.pockets > 0;
+        let fate = if moved {
+            format!(
+                "{} pocket{}",
+                out.pockets,
+                if out.pockets == 1 { "" } else { "s" }
+            )
+        } else {
+            "rocked".to_string()
+        };
+        let settled = if out.reason == entrain_dem::StopReason::AtRest {
+            "at rest"
+        } else {
+            "not yet at rest"
+        };
         let history = EnergyHistory {
-            name: spec.name.clone(),
+            name: format!(
+                "{}: F/W = {}, T/t_ff = {} (pulse 0–{:.3} ms); {fate}, {settled}",
+                spec.name,
+                spec.f_over_w,
+                spec.t_norm,
+                1e3 * pulse.duration
+            ),
+            pulse_end: pulse.duration,
             samples: out.records.energies,
             scale: u.energy,
         };

@@ -11,8 +11,15 @@ use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::with_response;
 use crate::level::Engine;
-use crate::response::{Exact, Response};
+use crate::level::Level;
+use crate::response::{Exact, Given, Response};
 use crate::results::{Id, Kind, Measured, Observed, Row};
+use entrain_plot::{Axis, Dash, Figure, LegendPosition, Marker, Series};
+
+/// Whether a cell's grain left its pocket.
+fn moved(m: &Measured) -> bool {
+    m.outcome == Some(Observed::Moved)
+}
 use crate::sink::{Sink, since};
 use crate::units::{Pulse, impulse_norm};
 
@@ -58,6 +65,11 @@ impl StudySpec for SweepSpec {
             })?,
             _ => self.cells(ctx, sink, &Exact { pivot: &ctx.pivot })?,
         };
+        if sink.plots() {
+            let stem = sink.out().join(format!("sweep_{}", self.name));
+            let w = self.figure(ctx, &rows)?.write(stem)?;
+            sink.wrote([w.svg, w.png]);
+        }
         Ok(Output {
             rows,
             ..Output::default()
@@ -66,6 +78,77 @@ impl StudySpec for SweepSpec {
 }
 
 impl SweepSpec {
+    /// The λ reached over the F/W–duration plane, by class, with the exact model's critical
+    /// curves for λ = 0.25, 0.5 and 1 across the sweep's forces.
+    fn figure(&self, ctx: &Context, rows: &[Row]) -> Result<Figure, RunnerError> {
+        let bins: [(&str, fn(&Measured) -> bool); 5] = [
+            ("λ < 0.25", |m| {
+                !moved(m) && m.lambda_reached.unwrap_or(0.0) < 0.25
+            }),
+            ("0.25 ≤ λ < 0.5", |m| {
+                !moved(m) && (0.25..0.5).contains(&m.lambda_reached.unwrap_or(0.0))
+            }),
+            ("0.5 ≤ λ, rocked back", |m| {
+                !moved(m) && m.lambda_reached.unwrap_or(0.0) >= 0.5
+            }),
+            ("moved: 1 pocket (or over the crest)", |m| {
+                moved(m) && m.pockets.unwrap_or(0) <= 1
+            }),
+            ("moved: 2 pockets or more", |m| {
+                moved(m) && m.pockets.unwrap_or(0) >= 2
+            }),
+        ];
+        let mut fig = Figure::new(
+            format!(
+                "Sweep {}: the response over the force–duration plane ({:?})",
+                self.name, self.engine
+            ),
+            Axis::log10("normalised duration Tₙₒᵣₘ = T/√(2d/g)", ""),
+            Axis::log10("normalised force Fₙₒᵣₘ = F/W", ""),
+        );
+        for (i, (name, test)) in bins.iter().enumerate() {
+            let (x, y): (Vec<f64>, Vec<f64>) = rows
+                .iter()
+                .filter(|r| test(&r.m))
+                .filter_map(|r| Some((r.m.t_norm?, r.m.f_over_w?)))
+                .unzip();
+            if !x.is_empty() {
+                // Five classes, four marker shapes: the last repeats the second in another colour.
+                let marker = Marker::nth(if i == 4 { 1 } else { i });
+                fig.push(
+                    Series::points(*name, x, y)
+                        .with_colour(i)
+                        .with_marker(marker),
+                );
+            }
+        }
+        let (lo, hi) = self
+            .f_over_w
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &f| (a.min(f), b.max(f)));
+        let exact = Exact { pivot: &ctx.pivot };
+        let u = &ctx.units;
+        for (j, lambda) in [0.25, 0.5, 1.0].into_iter().enumerate() {
+            let mut pts = vec![];
+            for k in 0..=40 {
+                let f = lo * (hi / lo).powf(k as f64 / 40.0);
+                let level = Level::Lambda(lambda);
+                if let Some(Ok(t)) = exact.solve(ctx.pulse, &level, Given::Force(u.force(f))) {
+                    pts.push((u.t_norm(t), f));
+                }
+            }
+            let (x, y) = pts.into_iter().unzip();
+            fig.push(
+                Series::line(format!("exact model, λ = {lambda}"), x, y)
+                    .with_colour(j.min(2))
+                    .with_dash(Dash::nth(j)),
+            );
+        }
+        Ok(fig
+            .with_legend(LegendPosition::Outside)
+            .with_size(1100, 700))
+    }
+
     fn cells(
         &self,
         ctx: &Context,
@@ -88,6 +171,14 @@ impl SweepSpec {
                 target: None,
                 case: None,
                 key: format!("{}:{f}:{t}", self.engine.name()),
+            },
+            |&(f, tn)| {
+                let pulse = Pulse {
+                    shape,
+                    force: u.force(f),
+                    duration: u.duration(tn),
+                };
+                model.trial_cost(&pulse, None)
             },
             |&(f, tn)| {
                 let t0 = Instant::now();

@@ -102,6 +102,7 @@ impl StudySpec for TheorySpec {
                 case: None,
                 key: format!("{}:{}:{}", p.engine.name(), p.lambda, p.f_over_w),
             },
+            |_| 1.0,
             |p| {
                 let t0 = Instant::now();
                 let model: &dyn Response = match p.engine {

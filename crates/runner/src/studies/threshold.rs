@@ -12,11 +12,11 @@ use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::with_response;
 use crate::level::{Engine, Level};
-use crate::response::{Closed, Exact, Given, Response};
+use crate::response::{Closed, Exact, Given, Response, SEARCH_TRIALS};
 use crate::results::{Id, Kind, Measured, Row};
 use crate::search::threshold;
 use crate::sink::{Sink, since};
-use crate::units::impulse_norm;
+use crate::units::{Pulse, impulse_norm};
 
 /// The threshold study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -206,8 +206,33 @@ impl ThresholdSpec {
             &self.name,
             &self.units(),
             |p| self.id(p),
+            |p| self.cost(ctx, model(p.engine), &closed, p),
             |p| self.point(ctx, model(p.engine), &exact, p),
         )
+    }
+
+    /// A point's rough cost: a search of trials around Eq. 5's duration (or at the given one).
+    fn cost(&self, ctx: &Context, model: &dyn Response, closed: &Closed, p: &Point) -> f64 {
+        let u = &ctx.units;
+        let lambda = p.level.theory_lambda();
+        let pulse = if p.by_duration {
+            let duration = u.duration(p.given);
+            let force = closed.closed.force(duration, lambda).unwrap_or(u.weight);
+            Pulse {
+                shape: ctx.pulse,
+                force,
+                duration,
+            }
+        } else {
+            let force = u.force(p.given);
+            let duration = closed.closed.duration(force, lambda).unwrap_or(u.t_ff);
+            Pulse {
+                shape: ctx.pulse,
+                force,
+                duration,
+            }
+        };
+        SEARCH_TRIALS * model.trial_cost(&pulse, Some(&p.level))
     }
 
     /// One threshold point, searched around the exact model's answer.

@@ -1,10 +1,10 @@
 //! The electromagnet study's figures: Fig. 4 (the shots by class and the λ curves) and Fig. 7
 //! (phase-space trajectories of tracked shots).
 
-use entrain_pivot::electromagnet::Class;
+use entrain_pivot::electromagnet::{Class, theta_of_position};
 use entrain_pivot::exact::{Options, simulate};
 use entrain_pivot::{ClosedForm, Forcing, Pivot, force_levels, reference};
-use entrain_plot::{AngleUnit, Curve, Dash, Scale, Series, fig4_threshold, fig7_phase};
+use entrain_plot::{AngleUnit, Curve, Marker, Scale, Series, fig4_threshold, fig7_phase};
 
 use super::{CURVE_POINTS, EXACT_COLOUR, ElectromagnetSpec, Tracked, short, spread};
 use crate::RunnerError;
@@ -25,9 +25,9 @@ pub(super) fn fig4(
     let (x_lo, x_hi) = (t_min_ms / 1.15, 1.15 * t_max_ms);
     let (y_lo, y_hi) = (v2_min / 1.15, 1.15 * v2_max);
     let names = [
-        (Class::Below, "shots, λ < 0.5"),
-        (Class::Near, "shots, 0.5 ≤ λ < 1 (prior to movement)"),
-        (Class::Moved, "shots, λ ≥ 1 (movement)"),
+        (Class::Below, "λ < 0.5"),
+        (Class::Near, "0.5 ≤ λ < 1 (prior to movement)"),
+        (Class::Moved, "λ ≥ 1 (movement)"),
     ];
     let classes: Vec<Curve> = names
         .iter()
@@ -76,20 +76,27 @@ pub(super) fn fig4(
         })
         .collect();
     let mut fig = fig4_threshold(&classes, &eq5);
+    // 1,224 shots on a grid merge into bars at the default marker size.
+    for s in &mut fig.series {
+        if s.kind == entrain_plot::SeriesKind::Points {
+            s.marker_scale = 0.45;
+        }
+    }
     if spec.exact_curves {
+        // Solid, one legend entry: each lies just below Eq. 5's curve of the same λ (Eq. 5
+        // over-predicts the duration), whose dash tells the λ.
         for (j, &l) in spec.lambda_levels.iter().enumerate() {
-            let c = curve(format!("exact model, λ = {}", short(l)), &|f| {
-                reference::rectangular_duration(pivot, f, l).ok()
-            });
-            fig.push(
-                Series::line(c.name, c.x, c.y)
-                    .with_colour(EXACT_COLOUR)
-                    .with_dash(Dash::nth(j)),
-            );
+            let name = if j == 0 {
+                "exact model, same λ (just below each)".to_string()
+            } else {
+                String::new()
+            };
+            let c = curve(name, &|f| reference::rectangular_duration(pivot, f, l).ok());
+            fig.push(Series::line(c.name, c.x, c.y).with_colour(EXACT_COLOUR));
         }
     }
     fig.title = format!(
-        "Electromagnet sweep: classes of {} shots and λ curves (c = {:e} N/V²)",
+        "Electromagnet sweep: {} shots by class, λ curves (c = {:e} N/V²)",
         responses.len(),
         spec.c
     );
@@ -102,8 +109,9 @@ pub(super) fn fig4(
     Ok(fig.with_size(1200, 800))
 }
 
-/// Fig. 7: θ' against θ of `count` tracked shots, with their fitted force, to the landing in
-/// the next pocket.
+/// Fig. 7: θ' against θ of `count` tracked shots: the model with the fitted force (lines, to
+/// the landing in the next pocket) and the tracked centres (markers: θ from each frame's
+/// position, θ' by central differences of consecutive frames, so the tracking noise shows).
 pub(super) fn fig7(
     pivot: &Pivot,
     tracked: &[Tracked],
@@ -113,8 +121,10 @@ pub(super) fn fig7(
         record: true,
         ..Options::default()
     };
-    let mut curves = Vec::with_capacity(count);
-    for i in spread(tracked.len(), count.min(tracked.len())) {
+    let picked = spread(tracked.len(), count.min(tracked.len()));
+    let mut curves = Vec::with_capacity(picked.len());
+    let mut observed = Vec::with_capacity(picked.len());
+    for &i in &picked {
         let s = &tracked[i];
         let outcome = simulate(
             pivot,
@@ -126,18 +136,64 @@ pub(super) fn fig7(
             .iter()
             .map(|p| (p.theta, p.theta_rate))
             .unzip();
+        // Say once what λ > 1 means here.
+        let meaning = if s.lambda > 1.0 && curves.is_empty() {
+            " > 1: over the crest with energy to spare"
+        } else {
+            ""
+        };
         curves.push(Curve::new(
             format!(
-                "T = {} ms, V² = {} V² (λ = {:.2})",
+                "T = {} ms, V = {} V, fitted (λ = {:.2}{meaning})",
                 short(1e3 * s.duration),
-                short((s.voltage * s.voltage * 100.0).round() / 100.0),
+                short(s.voltage),
                 s.lambda
             ),
             x,
             y,
         ));
+        let theta: Vec<(f64, f64)> = s
+            .samples
+            .iter()
+            .map(|&(t, x, z)| (t, theta_of_position(pivot, x, z)))
+            .collect();
+        // θ' as the slope of a straight line through 2 × HALF + 1 frames around each (a
+        // Savitzky–Golay first derivative): differences of neighbouring frames amplify the
+        // tracking noise far beyond the signal.
+        const HALF: usize = 5;
+        let (ox, oy) = theta
+            .windows(2 * HALF + 1)
+            .map(|w| (w[HALF].1, slope(w)))
+            .unzip();
+        observed.push((ox, oy));
     }
     let mut fig = fig7_phase(&curves, AngleUnit::Radian);
-    fig.title = "Phase-space trajectories of tracked near-critical shots (fitted force)".into();
-    Ok(fig)
+    for (k, (x, y)) in observed.into_iter().enumerate() {
+        let name = if k == 0 {
+            "tracked centres (observed; θ′ fitted over 11 frames)"
+        } else {
+            ""
+        };
+        fig.push(
+            Series::points(name, x, y)
+                .with_colour(k)
+                .with_marker(Marker::Cross)
+                .with_marker_scale(0.5),
+        );
+    }
+    fig.title =
+        "Tracked near-critical shots in phase space: observed (×) and fitted (lines)".into();
+    Ok(fig.with_size(1200, 800))
+}
+
+/// The least-squares slope of (t, θ) points.
+fn slope(w: &[(f64, f64)]) -> f64 {
+    let n = w.len() as f64;
+    let (mt, mv) = w
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let (num, den) = w.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p.0 - mt) * (p.1 - mv), b + (p.0 - mt) * (p.0 - mt))
+    });
+    num / den
 }

@@ -301,6 +301,8 @@ struct Tracked {
     duration: f64,
     lambda: f64,
     force_fit: f64,
+    /// The tracked centre: (t, x, z), s and m from rest.
+    samples: Vec<(f64, f64, f64)>,
 }
 
 impl StudySpec for ElectromagnetSpec {
@@ -426,7 +428,7 @@ fn shots(
             rows.push(Row {
                 id: id(
                     study,
-                    None,
+                    Some(Case::Shot { voltage }),
                     format!("shot:V={}:T={}", short(voltage), short(duration)),
                 ),
                 m: Measured {
@@ -471,6 +473,7 @@ fn fit_c_row(
             converged: true,
             runs: 0,
             error: Some(cfit.c / spec.c - 1.0),
+            c: Some((cfit.c, cfit.ci95)),
             wall_s,
             note: format!(
                 "c={:.6e} N/V² (true {:e}); CI95=[{:.6e} {:.6e}] N/V²; se={:.3e}; n={}; noise={:e} m; seed={}{shortfall}",
@@ -530,7 +533,7 @@ fn calibrate(
         rows.push(Row {
             id: id(
                 study,
-                Some(Case::FitForce),
+                Some(Case::FitForce { voltage: r.voltage }),
                 format!("fit_force:V={}:T={}", short(r.voltage), short(r.duration)),
             ),
             m: Measured {
@@ -559,6 +562,7 @@ fn calibrate(
             duration: r.duration,
             lambda: r.lambda,
             force_fit: fit.force,
+            samples,
         });
     }
     // Relative (weighted) fit: with a fixed tracking noise in metres, the error of a fitted

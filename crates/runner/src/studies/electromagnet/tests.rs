@@ -30,7 +30,7 @@ fn class_rank(row: &Row) -> u8 {
 }
 
 fn is_shot(r: &Row) -> bool {
-    r.id.key.starts_with("shot:")
+    matches!(r.id.case, Some(Case::Shot { .. }))
 }
 
 /// (1) At every fixed T a larger V² never gives a lower class (nor a lower λ, to the
@@ -116,7 +116,7 @@ fn zero_noise_fit_is_exact() {
     let fits: Vec<&Row> = report
         .rows
         .iter()
-        .filter(|r| r.id.case == Some(Case::FitForce))
+        .filter(|r| matches!(r.id.case, Some(Case::FitForce { .. })))
         .collect();
     assert_eq!(fits.len(), spec.tracked);
     for r in fits {
@@ -227,7 +227,7 @@ fn run_writes_figures_and_all_rows() {
         report
             .rows
             .iter()
-            .filter(|r| r.id.case == Some(Case::FitForce))
+            .filter(|r| matches!(r.id.case, Some(Case::FitForce { .. })))
             .count(),
         spec.tracked
     );
@@ -261,7 +261,11 @@ fn timing_and_monte_carlo() {
         sum2 += rel * rel;
         worst = worst.max(rel.abs());
         covered += usize::from(r.c_interval.0 < s.c && s.c < r.c_interval.1);
-        for row in r.rows.iter().filter(|r| r.id.case == Some(Case::FitForce)) {
+        for row in r
+            .rows
+            .iter()
+            .filter(|r| matches!(r.id.case, Some(Case::FitForce { .. })))
+        {
             let e = row.m.error.unwrap();
             force2 += e * e;
             forces += 1;
