@@ -69,14 +69,13 @@ fn alias(path: &str) -> Option<String> {
         let cut = rest[1..].find(['.', '[']).map_or(rest.len(), |i| i + 1);
         let (seg, tail) = rest.split_at(cut);
         let name = seg.trim_start_matches('.');
-        if seg.starts_with('.') || out.is_empty() && !seg.starts_with('[') {
-            if name.chars().next().is_some_and(char::is_uppercase)
-                && let Some(after) = tail.strip_prefix("[0]")
-            {
-                changed = true;
-                rest = after;
-                continue;
-            }
+        if (seg.starts_with('.') || out.is_empty() && !seg.starts_with('['))
+            && name.chars().next().is_some_and(char::is_uppercase)
+            && let Some(after) = tail.strip_prefix("[0]")
+        {
+            changed = true;
+            rest = after;
+            continue;
         }
         out.push_str(seg);
         rest = tail;

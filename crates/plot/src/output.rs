@@ -76,7 +76,10 @@ fn render_png(layout: &Layout<'_>, path: &Path) -> Result<Vec<u8>, PlotError> {
             message,
         })?;
     }
-    Ok(crate::png::encode_rgb8(w, h, &rgb))
+    crate::png::encode_rgb8(w, h, &rgb).map_err(|message| PlotError::Draw {
+        path: path.to_owned(),
+        message,
+    })
 }
 
 fn write_tmp(tmp: &Path, bytes: &[u8]) -> Result<(), PlotError> {

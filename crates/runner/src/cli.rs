@@ -99,7 +99,7 @@ pub fn main() -> ExitCode {
         Command::Check { file, set } => match load_with(&file, &set) {
             Ok(l) => match describe(&l) {
                 Ok(text) => {
-                    print!("{text}");
+                    say(&text);
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(&e, BAD_INPUT),
@@ -128,8 +128,8 @@ pub fn main() -> ExitCode {
             };
             match run(&loaded, &options) {
                 Ok(s) => {
-                    println!(
-                        "{}: {} rows in {:.2} s; {} files in {}",
+                    let mut text = format!(
+                        "{}: {} rows in {:.2} s; {} files in {}\n",
                         loaded.scenario.name,
                         s.rows,
                         s.wall_s,
@@ -137,8 +137,9 @@ pub fn main() -> ExitCode {
                         s.out.display()
                     );
                     for f in &s.files {
-                        println!("  {}", f.display());
+                        text.push_str(&format!("  {}\n", f.display()));
                     }
+                    say(&text);
                     ExitCode::SUCCESS
                 }
                 Err(e @ RunnerError::OutputExists { .. }) => fail(&e, BAD_INPUT),
@@ -166,8 +167,16 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// Writes to stdout; a reader that has gone (`entrain run … | head`) is no error of ours.
+fn say(text: &str) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
 fn fail(e: &RunnerError, code: u8) -> ExitCode {
-    eprintln!("error: {e}");
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "error: {e}");
     ExitCode::from(code)
 }
 

@@ -7,6 +7,7 @@ use entrain_contact::ContactLaw;
 use entrain_dem::{Outcome, Partner};
 
 use crate::RunnerError;
+use crate::context::Context;
 use crate::dem::DemScene;
 use crate::results::write_atomic;
 
@@ -24,11 +25,10 @@ pub fn write<L: ContactLaw>(
     name: &str,
     outcome: &Outcome,
     scene: &DemScene<L>,
-    energy_scale: f64,
     vtk: bool,
-    bed: &entrain_bed::Bed,
-    density: f64,
+    ctx: &Context,
 ) -> Result<Vec<PathBuf>, RunnerError> {
+    let energy_scale = ctx.units.energy;
     let dir = out.join("runs");
     create_dir(&dir)?;
     let mut written = vec![];
@@ -42,7 +42,13 @@ pub fn write<L: ContactLaw>(
         written.push(path);
     }
     if vtk {
-        written.extend(frames(&out.join("vtk"), name, outcome, bed, density)?);
+        written.extend(frames(
+            &out.join("vtk"),
+            name,
+            outcome,
+            &ctx.bed,
+            ctx.density,
+        )?);
     }
     Ok(written)
 }

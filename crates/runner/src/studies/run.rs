@@ -123,16 +123,8 @@ impl SceneUser for WithDem<'_> {
             vec![]
         };
         let (_, out) = scene.trial(&pulse, stops, record)?;
-        let files = crate::records::write(
-            self.sink.out(),
-            &spec.name,
-            &out,
-            &scene,
-            u.energy,
-            spec.vtk,
-            &ctx.bed,
-            ctx.density,
-        )?;
+        let files =
+            crate::records::write(self.sink.out(), &spec.name, &out, &scene, spec.vtk, ctx)?;
         self.sink.wrote(files);
         let row = Row {
             id: Id {

@@ -16,6 +16,9 @@ use crate::response::{Exact, Given, Response};
 use crate::results::{Id, Kind, Measured, Observed, Row};
 use entrain_plot::{Axis, Dash, Figure, LegendPosition, Marker, Series};
 
+/// A class of the sweep figure: its legend and which cells it holds.
+type Bin = (&'static str, fn(&Measured) -> bool);
+
 /// Whether a cell's grain left its pocket.
 fn moved(m: &Measured) -> bool {
     m.outcome == Some(Observed::Moved)
@@ -81,7 +84,7 @@ impl SweepSpec {
     /// The λ reached over the F/W–duration plane, by class, with the exact model's critical
     /// curves for λ = 0.25, 0.5 and 1 across the sweep's forces.
     fn figure(&self, ctx: &Context, rows: &[Row]) -> Result<Figure, RunnerError> {
-        let bins: [(&str, fn(&Measured) -> bool); 5] = [
+        let bins: [Bin; 5] = [
             ("λ < 0.25", |m| {
                 !moved(m) && m.lambda_reached.unwrap_or(0.0) < 0.25
             }),

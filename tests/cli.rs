@@ -1,0 +1,210 @@
+//! The `entrain` command line as a user meets it: help and version, `check`'s physics, exit codes
+//! (0 done, 1 a run failed, 2 bad input) with located messages, `--set`, the list of files a run
+//! writes, `summary.json`, completions and man pages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn entrain(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_entrain"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("entrain-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A copy of the tutorial scenario in `dir` with `edit` applied to its text.
+fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/tutorial.ron")).unwrap();
+    let text = text.replace(
+        "Path(\"contacts/table1.ron\")",
+        &format!(
+            "Path(\"{}\")",
+            root().join("scenarios/contacts/table1.ron").display()
+        ),
+    );
+    let path = dir.join("s.ron");
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+#[test]
+fn help_and_version_describe_the_tool() {
+    let help = text(&entrain(&["--help"]).stdout);
+    assert!(help.contains("knocked out of its resting pocket"), "{help}");
+    assert!(help.contains("Exit codes"), "{help}");
+    let version = text(&entrain(&["--version"]).stdout);
+    assert!(
+        version.starts_with("entrain 0.") && version.contains("(commit "),
+        "{version}"
+    );
+}
+
+#[test]
+fn check_prints_the_physics() {
+    let out = entrain(&["check", "scenarios/paper.ron"]);
+    assert!(out.status.success());
+    let t = text(&out.stdout);
+    for part in [
+        "θ0 = 70.5288°",
+        "R = 6.9282e-3 m",
+        "m_mod = ",
+        "static threshold F/W = 0.3536",
+        "t_ff = √(2d/g) = 40.3855 ms",
+        "DEM step",
+        "of the stability limit",
+    ] {
+        assert!(t.contains(part), "{part} in {t}");
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_the_place() {
+    let dir = temp("bad");
+    let bad = scenario(&dir, |t| {
+        t.replace("f_over_w: [1.0, 3.0]", "f_over_w: [0.3, 3.0]")
+    });
+    let out = entrain(&["check", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = text(&out.stderr);
+    assert!(
+        e.contains("s.ron:17:23: studies[0].f_over_w") && e.contains("static threshold"),
+        "{e}"
+    );
+    // A law file that is not there: the resolved path and the scenario's line that names it.
+    let missing = scenario(&dir, |t| {
+        t.replace(
+            &root()
+                .join("scenarios/contacts/table1.ron")
+                .display()
+                .to_string(),
+            "nowhere/law.ron",
+        )
+    });
+    let out = entrain(&["check", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = text(&out.stderr);
+    let resolved = dir.join("nowhere/law.ron").display().to_string();
+    assert!(
+        e.contains("s.ron:7:15: law") && e.contains(&resolved),
+        "{e}"
+    );
+    // An unknown argument.
+    assert_eq!(entrain(&["run", "--frobnicate"]).status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn set_changes_a_value_and_refuses_what_it_cannot() {
+    let out = entrain(&["check", "scenarios/tutorial.ron", "--set", "density=7850.0"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("7850 kg/m³"));
+    let out = entrain(&[
+        "check",
+        "scenarios/tutorial.ron",
+        "--set",
+        "control.step=Auto(safety: 0.25)",
+    ]);
+    assert!(text(&out.stdout).contains("= 0.250 of the stability limit"));
+    let out = entrain(&["check", "scenarios/tutorial.ron", "--set", "density"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("PATH=VALUE"));
+    let out = entrain(&[
+        "check",
+        "scenarios/tutorial.ron",
+        "--set",
+        "studies[0].tolerance=5.0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("studies[0].tolerance"));
+}
+
+#[test]
+fn a_run_lists_every_file_and_summarises_itself() {
+    let dir = temp("run");
+    let s = scenario(&dir, |t| t.replace("vtk: true", "vtk: false"));
+    let out_dir = dir.join("out");
+    let out = entrain(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let listed: Vec<PathBuf> = text(&out.stdout)
+        .lines()
+        .skip(1)
+        .map(|l| PathBuf::from(l.trim()))
+        .collect();
+    let mut on_disk = vec![];
+    for entry in walk(&out_dir) {
+        on_disk.push(entry);
+    }
+    listed.iter().for_each(|f| assert!(f.exists(), "{f:?}"));
+    let mut a = listed.clone();
+    a.sort();
+    on_disk.sort();
+    assert_eq!(a, on_disk);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["output_folder"], out_dir.display().to_string());
+    assert!(summary["software"]["commit"].is_string());
+    assert!(summary["finished_utc"].as_str().unwrap().ends_with('Z'));
+    assert!((summary["pocket"]["theta0_deg"].as_f64().unwrap() - 66.2958).abs() < 1e-3);
+    assert_eq!(summary["bed"]["fixed"]["count"], 144);
+    assert_eq!(summary["law"]["name"], "linear+linear+none");
+    // Run again without --force: the folder exists, bad input.
+    let again = entrain(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(text(&again.stderr).contains("--force"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut files = vec![];
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files.extend(walk(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    files
+}
+
+#[test]
+fn completions_and_man_pages_come_from_the_definition() {
+    let out = entrain(&["completions", "bash"]);
+    assert!(out.status.success());
+    assert!(text(&out.stdout).contains("_entrain"));
+    let dir = temp("man");
+    let out = entrain(&["man", dir.to_str().unwrap()]);
+    assert!(out.status.success());
+    let page = std::fs::read_to_string(dir.join("entrain-run.1")).unwrap();
+    assert!(page.contains(r"\-\-set"), "{page:.300}");
+    assert!(dir.join("entrain.1").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
