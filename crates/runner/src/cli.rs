@@ -66,6 +66,9 @@ pub enum Command {
         /// `studies[1].tolerance=1e-4` (repeatable; applied in order).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<Override>,
+        /// Run even when the estimated work is beyond the limits (docs/scenarios.md, Limits).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Check a scenario (law, bed, placement, every study) and print its physics, without
     /// running it.
@@ -75,6 +78,9 @@ pub enum Command {
         /// Set a scenario value, as for `run`.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<Override>,
+        /// Accept work beyond the limits, as for `run`.
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Print a completion script for a shell (bash, zsh, fish, elvish, powershell).
     Completions {
@@ -91,13 +97,46 @@ pub enum Command {
 
 /// The exit code for bad input.
 const BAD_INPUT: u8 = 2;
+/// The exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, the shells' convention).
+const INTERRUPTED: u8 = 130;
+
+/// Errors a run gives before it starts, about what it was asked: bad input.
+fn bad_input(e: &RunnerError) -> bool {
+    matches!(
+        e,
+        RunnerError::OutputExists { .. }
+            | RunnerError::Locked { .. }
+            | RunnerError::Resume { .. }
+            | RunnerError::Scenario { .. }
+            | RunnerError::Usage(_)
+    )
+}
+
+/// SIGINT and SIGTERM stop a run between units of work (the rows done are kept); a second one
+/// stops the process at once.
+fn on_signals() {
+    let _ = ctrlc::set_handler(|| {
+        if crate::interrupted() {
+            std::process::exit(i32::from(INTERRUPTED));
+        }
+        crate::interrupt();
+        let _ = std::io::Write::write_all(
+            &mut std::io::stderr(),
+            b"\ninterrupting: finishing the units under way (again to stop at once)\n",
+        );
+    });
+}
 
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { file, set } => match load_with(&file, &set) {
-            Ok(l) => match describe(&l) {
+        Command::Check {
+            file,
+            set,
+            allow_large,
+        } => match load_with(&file, &set) {
+            Ok(l) => match describe(&l, allow_large) {
                 Ok(text) => {
                     say(&text);
                     ExitCode::SUCCESS
@@ -114,7 +153,9 @@ pub fn main() -> ExitCode {
             resume,
             quiet,
             set,
+            allow_large,
         } => {
+            on_signals();
             let loaded = match load_with(&file, &set) {
                 Ok(l) => l,
                 Err(e) => return fail(&e, BAD_INPUT),
@@ -125,6 +166,7 @@ pub fn main() -> ExitCode {
                 resume,
                 quiet,
                 threads,
+                allow_large,
             };
             match run(&loaded, &options) {
                 Ok(s) => {
@@ -142,7 +184,8 @@ pub fn main() -> ExitCode {
                     say(&text);
                     ExitCode::SUCCESS
                 }
-                Err(e @ RunnerError::OutputExists { .. }) => fail(&e, BAD_INPUT),
+                Err(e @ RunnerError::Interrupted) => fail(&e, INTERRUPTED),
+                Err(e) if bad_input(&e) => fail(&e, BAD_INPUT),
                 Err(e) => fail(&e, 1),
             }
         }
@@ -205,12 +248,16 @@ pub fn man_pages(dir: &Path) -> Result<Vec<PathBuf>, RunnerError> {
     Ok(files)
 }
 
-/// What `check` prints: the scenario's physics, as a run would use it.
-pub fn describe(l: &Loaded) -> Result<String, RunnerError> {
+/// What `check` prints: the scenario's physics as a run would use it, and its work.
+pub fn describe(l: &Loaded, allow_large: bool) -> Result<String, RunnerError> {
     use std::fmt::Write as _;
     let c = &l.context;
     let (p, u, pl) = (&c.pivot, &c.units, c.placement());
-    let step = crate::dem::step_info(c)?;
+    let estimate = crate::limits::estimate(l, allow_large)?;
+    let step = match c.step {
+        Some(s) => s,
+        None => crate::dem::step_info(c)?,
+    };
     let mut t = String::new();
     let _ = writeln!(t, "{}: valid", c.file.display());
     let law = ron::to_string(&c.law).unwrap_or_default();
@@ -259,9 +306,23 @@ pub fn describe(l: &Loaded) -> Result<String, RunnerError> {
         step.limit.contacts,
         c.control.scheme
     );
-    let _ = writeln!(t, "  studies   {}:", l.scenario.studies.len());
-    for s in &l.scenario.studies {
-        let _ = writeln!(t, "    {} ({})", s.name(), s.kind_name());
+    let _ = writeln!(
+        t,
+        "  studies   {}: {}",
+        l.scenario.studies.len(),
+        estimate.total.describe()
+    );
+    for (s, (_, plan)) in l.scenario.studies.iter().zip(&estimate.studies) {
+        let _ = writeln!(
+            t,
+            "    {} ({}): {}",
+            s.name(),
+            s.kind_name(),
+            plan.describe()
+        );
+    }
+    if let Some(w) = estimate.warning() {
+        let _ = writeln!(t, "{w}");
     }
     Ok(t)
 }

@@ -65,6 +65,9 @@ pub struct Context {
     pub pulse: Shape,
     /// How the DEM runs.
     pub control: Control,
+    /// The DEM step a run takes and the stability limit it comes from, resolved when the
+    /// scenario is loaded if any study uses the DEM (so a refused step is a load error).
+    pub step: Option<crate::dem::StepInfo>,
 }
 
 impl Context {
@@ -76,6 +79,22 @@ impl Context {
     /// An error about `field`, located in the scenario text.
     pub fn error(&self, field: &str, message: impl Into<String>) -> RunnerError {
         locate_error(&self.file, &self.text, field, message)
+    }
+
+    /// The DEM step (s); NaN when no study uses the DEM.
+    pub fn dt(&self) -> f64 {
+        self.step.map_or(f64::NAN, |s| s.dt)
+    }
+
+    /// The most steps a DEM trial with a pulse of `duration` (s) can take: the pulse and the
+    /// longest wait after it (`control.max_time_tff`).
+    pub fn trial_steps(&self, duration: f64) -> f64 {
+        (duration + self.units.duration(self.control.max_time_tff)) / self.dt()
+    }
+
+    /// The steps of settling one DEM scene.
+    pub fn settle_steps(&self) -> f64 {
+        self.control.settle_s / self.dt()
     }
 }
 

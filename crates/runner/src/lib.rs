@@ -14,7 +14,8 @@
 //! use entrain_runner::{run::{RunOptions, run}, scenario::load};
 //!
 //! let loaded = load(std::path::Path::new("scenarios/paper.ron"))?;   // validated, nothing run
-//! let summary = run(&loaded, &RunOptions { out: None, force: true, resume: false, quiet: true, threads: 0 })?;
+//! let options = RunOptions { force: true, quiet: true, ..RunOptions::default() };
+//! let summary = run(&loaded, &options)?;
 //! println!("{} rows in {}", summary.rows, summary.out.display());
 //! # Ok::<(), entrain_runner::RunnerError>(())
 //! ```
@@ -24,6 +25,8 @@ pub mod context;
 pub mod dem;
 pub mod figures;
 pub mod level;
+pub mod limits;
+pub mod outdir;
 pub mod records;
 pub mod response;
 pub mod results;
@@ -36,6 +39,21 @@ pub mod summary;
 pub mod units;
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Asks every run of this process to stop at the next unit of work (the command line calls it
+/// on SIGINT and SIGTERM): units under way finish and are written, the others are left for
+/// `--resume`, and the run returns [`RunnerError::Interrupted`].
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Whether [`interrupt`] was called.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
 
 /// Why a scenario could not be read or run.
 #[derive(Debug, thiserror::Error)]
@@ -69,6 +87,21 @@ pub enum RunnerError {
         /// Why.
         message: String,
     },
+    /// Another run holds the output folder's lock.
+    #[error(
+        "{} is being written by another entrain run (process {pid}); wait for it, or if that run is gone remove {}",
+        path.display(),
+        path.join(crate::outdir::LOCK).display()
+    )]
+    Locked {
+        /// The folder.
+        path: PathBuf,
+        /// The process holding it.
+        pid: u32,
+    },
+    /// The run was interrupted (SIGINT, SIGTERM); the rows done are in `results.csv`.
+    #[error("interrupted; the rows done are in results.csv: continue with --resume")]
+    Interrupted,
     /// The output folder exists and `--force`/`--resume` was not given.
     #[error("{} exists; pass --force to overwrite or --resume to continue", path.display())]
     OutputExists {
@@ -90,6 +123,9 @@ pub enum RunnerError {
     /// A plot could not be written.
     #[error(transparent)]
     Plot(#[from] entrain_plot::PlotError),
+    /// A command-line option out of its range.
+    #[error("{0}")]
+    Usage(String),
     /// A model was asked for something it does not answer.
     #[error("{0}")]
     Unsupported(String),

@@ -14,7 +14,7 @@ use crate::studies::EnergyHistory;
 use crate::summary::{self, StudyWall};
 
 /// How to run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Output folder (default: the scenario's, else `out/<name>`).
     pub out: Option<PathBuf>,
@@ -24,8 +24,10 @@ pub struct RunOptions {
     pub resume: bool,
     /// No progress on stderr.
     pub quiet: bool,
-    /// Worker threads (0: all cores).
+    /// Worker threads (0: all cores; at most [`crate::limits::max_threads`]).
     pub threads: usize,
+    /// Run beyond the limits on work (`crate::limits`).
+    pub allow_large: bool,
 }
 
 /// What a run produced.
@@ -89,6 +91,17 @@ fn tidy(path: &std::path::Path) -> PathBuf {
 /// Runs every study of a scenario; see [`RunOptions`].
 pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError> {
     let clock = Instant::now();
+    let max = crate::limits::max_threads();
+    if options.threads > max {
+        return Err(RunnerError::Usage(format!(
+            "--threads {} is more than {max} (four per core on this machine); 0 uses every core",
+            options.threads
+        )));
+    }
+    let estimate = crate::limits::estimate(loaded, options.allow_large)?;
+    if let Some(w) = estimate.warning() {
+        eprintln!("{w}");
+    }
     let out = output_dir(loaded, options);
     if out.exists() && !options.force && !options.resume {
         return Err(RunnerError::OutputExists { path: out });
@@ -97,7 +110,12 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
         path: out.clone(),
         source,
     })?;
+    let _lock = crate::outdir::lock(&out)?;
     let results_path = out.join("results.csv");
+    if options.resume && results_path.exists() {
+        crate::outdir::check_resume(&out, loaded)?;
+    }
+    let record = crate::outdir::write_record(&out, loaded)?;
     let sink = Sink::new(
         out.clone(),
         ResultsFile::open(&results_path, options.resume)?,
@@ -127,7 +145,7 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
     })?;
     // The final results file: every row in study order, whatever order the threads finished in.
     write_atomic(&results_path, csv_text(&rows).as_bytes())?;
-    let mut files = vec![results_path];
+    let mut files = vec![results_path, record];
     files.extend(sink.files());
     if loaded.scenario.outputs.plots {
         files.extend(figures::write_all(&out, &rows, &energies)?);

@@ -228,10 +228,29 @@ pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, RunnerEr
         gravity: scenario.gravity,
         pulse: scenario.pulse,
         control: scenario.control,
+        step: None,
     };
-    let loaded = Loaded { scenario, context };
+    let mut loaded = Loaded { scenario, context };
     studies(&loaded)?;
+    if loaded.scenario.studies.iter().any(|s| s.spec().uses_dem()) {
+        let step = crate::dem::step_info(&loaded.context).map_err(|e| step_error(&loaded, e))?;
+        loaded.context.step = Some(step);
+    }
     Ok(loaded)
+}
+
+/// What a scenario's and a study's name may be: they name files and folders.
+const NAME_RULE: &str = "a name is 1 to 100 letters, digits, '_', '-' or '.', not starting with '.' (it names files and folders)";
+
+/// Whether `name` is a plain file name: no separator, no `..`, nothing a shell or a file
+/// system treats specially.
+pub fn plain_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
 }
 
 /// The scenario-wide fields.
@@ -244,9 +263,25 @@ fn common(s: &Scenario, file: &Path, text: &str) -> Result<(), RunnerError> {
         }
     };
     let pos = crate::studies::positive;
-    check(!s.name.trim().is_empty(), "name", "must not be empty")?;
-    check(pos(s.density), "density", "must be finite and > 0 kg/m³")?;
-    check(pos(s.gravity), "gravity", "must be finite and > 0 m/s²")?;
+    let within = |x: f64, (lo, hi): (f64, f64)| x.is_finite() && x >= lo && x <= hi;
+    check(plain_name(&s.name), "name", NAME_RULE)?;
+    check(
+        within(s.density, crate::limits::DENSITY_RANGE),
+        "density",
+        "must be in [1, 1e5] kg/m³",
+    )?;
+    check(
+        within(s.gravity, crate::limits::GRAVITY_RANGE),
+        "gravity",
+        "must be in [1e-3, 1e3] m/s²",
+    )?;
+    if let Some(dir) = &s.outputs.dir {
+        check(
+            !dir.trim().is_empty(),
+            "outputs.dir",
+            "must name a folder (leave it out for out/<name> in the working directory)",
+        )?;
+    }
     let c = &s.control;
     if let TimeStep::Auto { safety } = c.step {
         check(safety > 0.0 && safety <= 1.0, "safety", "must be in (0, 1]")?;
@@ -266,6 +301,32 @@ fn common(s: &Scenario, file: &Path, text: &str) -> Result<(), RunnerError> {
         "must be finite and > 0",
     )?;
     check(!s.studies.is_empty(), "studies", "give at least one study")
+}
+
+/// A DEM step that cannot be taken, in the scenario's spelling, at its `control.step`.
+fn step_error(l: &Loaded, e: RunnerError) -> RunnerError {
+    let step = l.scenario.control.step;
+    let spelled = match step {
+        TimeStep::Auto { safety } => format!("Auto(safety: {safety})"),
+        TimeStep::Fixed(dt) => format!("Fixed({dt:e})"),
+        TimeStep::Unchecked(dt) => format!("Unchecked({dt:e})"),
+    };
+    match e {
+        RunnerError::Dem(entrain_dem::DemError::StepAboveLimit {
+            dt,
+            limit,
+            mode,
+            contacts,
+            ..
+        }) => l.error(
+            "control.step",
+            format!(
+                "{spelled}: {dt:e} s is above the stability limit {limit:.4e} s of this scene (its {mode} mode, {contacts} contacts); use Fixed(dt) with dt ≤ {limit:.4e}, Auto(safety: 0.5) for a fraction of the limit, or Unchecked({dt:e}) to take it anyway"
+            ),
+        ),
+        RunnerError::Dem(d) => l.error("control.step", format!("{spelled}: {d}")),
+        other => other,
+    }
 }
 
 /// A study's error about one of its fields, located under the study's own entry
@@ -295,10 +356,11 @@ fn studies(l: &Loaded) -> Result<(), RunnerError> {
     let mut names = std::collections::HashSet::new();
     for (i, study) in l.scenario.studies.iter().enumerate() {
         let name = study.name();
-        if name.contains([',', '\n', '\r']) {
-            return Err(l.error(
-                "name",
-                format!("study name {name:?} must not contain commas or line breaks (results.csv)"),
+        if !plain_name(name) {
+            return Err(scoped(
+                l.error("name", format!("{name:?}: {NAME_RULE}")),
+                l,
+                i,
             ));
         }
         if !names.insert(name.to_string()) {

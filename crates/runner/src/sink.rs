@@ -94,6 +94,7 @@ impl Sink {
                     .cloned();
                 let row = match stored {
                     Some(s) => s.row(id),
+                    None if crate::interrupted() => return Err(RunnerError::Interrupted),
                     None => {
                         let row = Row { id, m: compute(u)? };
                         self.append(&row)?;

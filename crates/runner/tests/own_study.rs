@@ -9,6 +9,7 @@ use entrain_runner::RunnerError;
 use entrain_runner::context::Context;
 use entrain_runner::dem::with_response;
 use entrain_runner::level::Engine;
+use entrain_runner::limits::Plan;
 use entrain_runner::response::{Exact, Response};
 use entrain_runner::results::{Id, Kind, Measured, ResultsFile, Row};
 use entrain_runner::sink::{Sink, since};
@@ -25,6 +26,22 @@ struct Reach {
 impl StudySpec for Reach {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn uses_dem(&self) -> bool {
+        true
+    }
+
+    fn plan(&self, ctx: &Context) -> Plan {
+        let n = self.f_over_w.len() as f64;
+        let steps = ctx.trial_steps(ctx.units.duration(self.t_norm));
+        Plan {
+            units: 2.0 * n,
+            dem_runs: n,
+            dem_steps: n * steps,
+            longest_run: steps,
+            files: 0.0,
+        }
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {

@@ -51,9 +51,9 @@ fn options(out: &Path, threads: usize) -> RunOptions {
     RunOptions {
         out: Some(out.to_path_buf()),
         force: true,
-        resume: false,
         quiet: true,
         threads,
+        ..RunOptions::default()
     }
 }
 

@@ -233,7 +233,17 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), RunnerError> {
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
     {
-        let mut f = File::create(&tmp).map_err(io)?;
+        // A fresh file, never through what is there (a link planted at the temporary's name
+        // would otherwise be followed); the rename then replaces the name, not a link's target.
+        match std::fs::remove_file(&tmp) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(e)),
+            _ => {}
+        }
+        let mut f = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(io)?;
         f.write_all(contents).map_err(io)?;
         f.sync_all().map_err(io)?;
     }

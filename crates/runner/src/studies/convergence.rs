@@ -14,6 +14,7 @@ use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::{DemScene, SceneUser, with_scene};
 use crate::level::{Engine, Level};
+use crate::limits::Plan;
 use crate::response::{Exact, Given, Response, SEARCH_TRIALS};
 use crate::results::{Case, Id, Kind, Measured, Row};
 use crate::search::{Threshold, threshold};
@@ -57,6 +58,14 @@ pub fn with_stiffness(spec: &LawSpec, k: f64) -> Result<LawSpec, String> {
     Ok(s)
 }
 
+/// The normal stiffness of a linear law (N/m; NaN for another law).
+fn law_stiffness(spec: &LawSpec) -> f64 {
+    match spec.normal {
+        NormalSpec::Linear { stiffness, .. } => stiffness,
+        _ => f64::NAN,
+    }
+}
+
 /// The case of a point, in the order steps (per scheme) then stiffness values.
 fn cases(spec: &ConvergenceSpec, control_scheme: Scheme) -> Vec<Case> {
     let mut cases = vec![];
@@ -75,6 +84,43 @@ fn cases(spec: &ConvergenceSpec, control_scheme: Scheme) -> Vec<Case> {
 impl StudySpec for ConvergenceSpec {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn uses_dem(&self) -> bool {
+        true
+    }
+
+    fn plan(&self, ctx: &Context) -> Plan {
+        // A bisection to 1e-6 takes about twice the trials of one to 1e-3.
+        let trials = 2.0 * SEARCH_TRIALS;
+        let closed = crate::response::Closed::new(&ctx.pivot);
+        let duration = closed
+            .closed
+            .duration(ctx.units.force(self.f_over_w), 1.0)
+            .unwrap_or(ctx.units.t_ff);
+        let limit = ctx.step.map_or(f64::NAN, |s| s.limit.dt);
+        let base = ctx.trial_steps(duration);
+        let mut plan = Plan {
+            units: (self.schemes.len() * self.dt_fractions.len() + self.stiffness.len()) as f64,
+            ..Plan::default()
+        };
+        for &fraction in &self.dt_fractions {
+            let steps = base * ctx.dt() / (fraction * limit);
+            plan.dem_runs += trials * self.schemes.len() as f64;
+            plan.dem_steps += trials * steps * self.schemes.len() as f64;
+            plan.longest_run = plan.longest_run.max(steps);
+        }
+        let k0 = law_stiffness(&ctx.law);
+        for &k in &self.stiffness {
+            // The stable step scales as 1/√k.
+            let steps = base * (k / k0).sqrt();
+            plan.dem_runs += trials;
+            plan.dem_steps += trials * steps + ctx.settle_steps() * (k / k0).sqrt();
+            plan.longest_run = plan.longest_run.max(steps);
+        }
+        plan.dem_steps += ctx.settle_steps();
+        plan.files = 2.0;
+        plan
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {

@@ -21,6 +21,7 @@ use super::{Output, StudySpec};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::level::Engine as Model;
+use crate::limits::Plan;
 use crate::results::{Case, Id, Kind, Measured};
 use crate::sink::{Sink, since};
 
@@ -146,6 +147,23 @@ fn validate(s: &ImpactSpec) -> Result<(), String> {
 impl StudySpec for ImpactSpec {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn uses_dem(&self) -> bool {
+        // Its own engine and step, not the scenario's.
+        false
+    }
+
+    fn plan(&self, _ctx: &Context) -> Plan {
+        let units = (self.tangential_speeds.len() * self.spins.len()) as f64;
+        let steps = 50.0 * self.steps_per_contact;
+        Plan {
+            units,
+            dem_runs: units,
+            dem_steps: units * steps,
+            longest_run: steps,
+            files: 0.0,
+        }
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {

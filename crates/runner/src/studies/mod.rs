@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::RunnerError;
 use crate::context::Context;
+use crate::limits::Plan;
 use crate::results::Row;
 use crate::sink::Sink;
 
@@ -48,6 +49,14 @@ pub trait StudySpec: Sync {
     fn check(&self, ctx: &Context) -> Result<(), RunnerError>;
     /// Runs the study.
     fn run(&self, ctx: &Context, sink: &Sink) -> Result<Output, RunnerError>;
+
+    /// Whether the study runs the DEM (its step is then resolved when the scenario is loaded).
+    fn uses_dem(&self) -> bool {
+        false
+    }
+
+    /// An estimate of the study's work, for `check` and the limits (`crate::limits`).
+    fn plan(&self, ctx: &Context) -> Plan;
 }
 
 /// A study, as written in a scenario.
@@ -107,20 +116,38 @@ pub(crate) fn positive(x: f64) -> bool {
     entrain_base::check::positive(x).is_ok()
 }
 
-/// F/W values must be above the pocket's static threshold.
+/// F/W values must be above the pocket's static threshold and at most
+/// [`crate::limits::MAX_F_OVER_W`].
 pub(crate) fn above_static(ctx: &Context, f: &[f64], field: &str) -> Result<(), RunnerError> {
     let static_fw = ctx.pivot.static_threshold();
+    let max = crate::limits::MAX_F_OVER_W;
     for &x in f {
         if !(x.is_finite() && x > static_fw) {
             return Err(ctx.error(
                 field,
                 format!(
-                    "F/W = {x} must be above the static threshold {static_fw:.4} of this pocket"
+                    "F/W = {} must be above the static threshold {static_fw:.4} of this pocket",
+                    crate::limits::short(x)
+                ),
+            ));
+        }
+        if x > max {
+            return Err(ctx.error(
+                field,
+                format!(
+                    "F/W = {} is out of range: at most {max:e}",
+                    crate::limits::short(x)
                 ),
             ));
         }
     }
     Ok(())
+}
+
+/// A mobility level λ (or a level's theory λ) in [`crate::limits::LAMBDA_RANGE`].
+pub(crate) fn lambda_ok(x: f64) -> bool {
+    let (lo, hi) = crate::limits::LAMBDA_RANGE;
+    x.is_finite() && x >= lo && x <= hi
 }
 
 /// `Ok` when `ok`, else an error about `field`.

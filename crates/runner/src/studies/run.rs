@@ -12,6 +12,7 @@ use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::{DemScene, SceneUser, with_scene};
 use crate::level::Engine;
+use crate::limits::Plan;
 use crate::results::{Id, Kind, Measured, Observed, Row};
 use crate::sink::{Sink, since};
 use crate::units::{Pulse, impulse_norm};
@@ -50,12 +51,32 @@ impl StudySpec for RunSpec {
         &self.name
     }
 
+    fn uses_dem(&self) -> bool {
+        true
+    }
+
+    fn plan(&self, ctx: &Context) -> Plan {
+        let u = &ctx.units;
+        let simulated = u.duration(self.t_norm) + u.duration(self.duration_tff);
+        let steps = simulated / ctx.dt();
+        let frames = (simulated / u.duration(self.sample_tff)).floor() + 1.0;
+        Plan {
+            units: 1.0,
+            dem_runs: 1.0,
+            dem_steps: steps + ctx.settle_steps(),
+            longest_run: steps,
+            files: 3.0 + if self.vtk { frames + 2.0 } else { 0.0 },
+        }
+    }
+
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
         require(
-            self.f_over_w.is_finite() && self.f_over_w >= 0.0,
+            self.f_over_w.is_finite()
+                && self.f_over_w >= 0.0
+                && self.f_over_w <= crate::limits::MAX_F_OVER_W,
             ctx,
             "f_over_w",
-            "must be finite and ≥ 0",
+            "must be finite and in [0, 1e6]",
         )?;
         require(positive(self.t_norm), ctx, "t_norm", "must be > 0")?;
         require(

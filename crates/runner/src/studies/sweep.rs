@@ -12,6 +12,7 @@ use crate::context::Context;
 use crate::dem::with_response;
 use crate::level::Engine;
 use crate::level::Level;
+use crate::limits::Plan;
 use crate::response::{Exact, Given, Response};
 use crate::results::{Id, Kind, Measured, Observed, Row};
 use entrain_plot::{Axis, Dash, Figure, LegendPosition, Marker, Series};
@@ -43,6 +44,30 @@ pub struct SweepSpec {
 impl StudySpec for SweepSpec {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn uses_dem(&self) -> bool {
+        self.engine == Engine::Dem
+    }
+
+    fn plan(&self, ctx: &Context) -> Plan {
+        let cells = (self.f_over_w.len() * self.t_norm.len()) as f64;
+        let mut plan = Plan {
+            units: cells,
+            files: 2.0,
+            ..Plan::default()
+        };
+        if self.uses_dem() {
+            for &t in &self.t_norm {
+                let steps = ctx.trial_steps(ctx.units.duration(t));
+                let n = self.f_over_w.len() as f64;
+                plan.dem_runs += n;
+                plan.dem_steps += n * steps;
+                plan.longest_run = plan.longest_run.max(steps);
+            }
+            plan.dem_steps += ctx.settle_steps();
+        }
+        plan
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {

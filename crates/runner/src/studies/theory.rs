@@ -6,10 +6,11 @@ use std::time::Instant;
 use entrain_pivot::Shape;
 use serde::{Deserialize, Serialize};
 
-use super::{Output, StudySpec, positive, require};
+use super::{Output, StudySpec, lambda_ok, require};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::level::{Engine, Level};
+use crate::limits::Plan;
 use crate::response::{Closed, Exact, Given, Response};
 use crate::results::{Id, Kind, Measured};
 use crate::search::threshold;
@@ -70,20 +71,30 @@ impl StudySpec for TheorySpec {
         &self.name
     }
 
+    fn plan(&self, ctx: &Context) -> Plan {
+        Plan {
+            units: (self.lambdas.len() * self.f_over_w.2 * Self::engines(ctx.pulse).len()) as f64,
+            ..Plan::default()
+        }
+    }
+
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
         require(
-            !self.lambdas.is_empty() && self.lambdas.iter().all(|x| positive(*x)),
+            !self.lambdas.is_empty() && self.lambdas.iter().all(|x| lambda_ok(*x)),
             ctx,
             "lambdas",
-            "give λ values > 0",
+            "give λ values in [1e-6, 1e3]",
         )?;
         let static_fw = ctx.pivot.static_threshold();
         let (a, b, n) = self.f_over_w;
+        let max = crate::limits::MAX_F_OVER_W;
         require(
-            a > static_fw && b > a && b.is_finite() && n >= 2,
+            a > static_fw && b > a && b <= max && (2..=100_000).contains(&n),
             ctx,
             "f_over_w",
-            &format!("(lo, hi, n) with static threshold {static_fw:.4} < lo < hi and n ≥ 2"),
+            &format!(
+                "(lo, hi, n) with static threshold {static_fw:.4} < lo < hi ≤ {max:e} and n in [2, 100000]"
+            ),
         )
     }
 

@@ -7,11 +7,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Output, StudySpec, above_static, positive, require};
+use super::{Output, StudySpec, above_static, lambda_ok, positive, require};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::dem::with_response;
 use crate::level::{Engine, Level};
+use crate::limits::Plan;
 use crate::response::{Closed, Exact, Given, Response, SEARCH_TRIALS};
 use crate::results::{Id, Kind, Measured, Row};
 use crate::search::threshold;
@@ -55,6 +56,38 @@ struct Point {
 impl StudySpec for ThresholdSpec {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn uses_dem(&self) -> bool {
+        self.engines.contains(&Engine::Dem)
+    }
+
+    fn plan(&self, ctx: &Context) -> Plan {
+        let points = (self.levels.len() * (self.f_over_w.len() + self.t_norm.len())) as f64;
+        let mut plan = Plan {
+            units: points * self.engines.len() as f64,
+            ..Plan::default()
+        };
+        if !self.uses_dem() {
+            return plan;
+        }
+        let (u, closed) = (&ctx.units, Closed::new(&ctx.pivot));
+        for level in &self.levels {
+            let lambda = level.theory_lambda();
+            let durations = self
+                .f_over_w
+                .iter()
+                .map(|&f| closed.closed.duration(u.force(f), lambda).unwrap_or(u.t_ff))
+                .chain(self.t_norm.iter().map(|&t| u.duration(t)));
+            for duration in durations {
+                let steps = ctx.trial_steps(duration);
+                plan.dem_runs += SEARCH_TRIALS;
+                plan.dem_steps += SEARCH_TRIALS * steps;
+                plan.longest_run = plan.longest_run.max(steps);
+            }
+        }
+        plan.dem_steps += ctx.settle_steps();
+        plan
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
@@ -102,15 +135,17 @@ impl StudySpec for ThresholdSpec {
         }
         for lv in &self.levels {
             let ok = match lv {
-                Level::Lambda(x) => positive(*x),
+                Level::Lambda(x) => lambda_ok(*x),
                 Level::Crest => true,
-                Level::Pockets { k, theory_lambda } => *k >= 1 && positive(*theory_lambda),
+                Level::Pockets { k, theory_lambda } => {
+                    (1..=1000).contains(k) && lambda_ok(*theory_lambda)
+                }
             };
             require(
                 ok,
                 ctx,
                 "levels",
-                "λ must be > 0; pockets k ≥ 1 with theory_lambda > 0",
+                "λ must be in [1e-6, 1e3]; pockets k in [1, 1000] with theory_lambda in [1e-6, 1e3]",
             )?;
         }
         if self.engines.contains(&Engine::ClosedForm)

@@ -60,6 +60,7 @@ use super::{Output, StudySpec};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::level::Engine;
+use crate::limits::Plan;
 use crate::results::{Case, Id, Kind, Measured, Observed, Row};
 use crate::sink::{Sink, since};
 use crate::units::{Units, impulse_norm};
@@ -308,6 +309,14 @@ struct Tracked {
 impl StudySpec for ElectromagnetSpec {
     fn name(&self) -> &str {
         "electromagnet"
+    }
+
+    fn plan(&self, _ctx: &Context) -> Plan {
+        Plan {
+            units: (self.voltages.len() * self.durations.len() + self.tracked + 1) as f64,
+            files: 4.0,
+            ..Plan::default()
+        }
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
