@@ -49,9 +49,11 @@ pub struct Plan {
     pub files: f64,
 }
 
-impl Plan {
+impl std::ops::Add for Plan {
+    type Output = Plan;
+
     /// The sum of two plans (the longest run: the longer).
-    pub fn add(self, other: Plan) -> Plan {
+    fn add(self, other: Plan) -> Plan {
         Plan {
             units: self.units + other.units,
             dem_runs: self.dem_runs + other.dem_runs,
@@ -60,7 +62,9 @@ impl Plan {
             files: self.files + other.files,
         }
     }
+}
 
+impl Plan {
     /// One line for `check`: units, DEM runs and steps with a time at 100 ns a step, files.
     pub fn describe(&self) -> String {
         let plural = |n: f64, one: &str, many: &str| {
@@ -196,7 +200,7 @@ pub fn estimate(
     for (i, s) in loaded.scenario.studies.iter().enumerate() {
         let plan = s.spec().plan(ctx);
         check_study(ctx, &format!("studies[{i}]"), &plan, allow_large)?;
-        total = total.add(plan);
+        total = total + plan;
         studies.push((s.name().to_string(), plan));
     }
     check_total(ctx, &total, allow_large)?;
