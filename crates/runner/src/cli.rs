@@ -1,6 +1,6 @@
 //! The `entrain` command line: `run` and `check` a scenario, `completions` for a shell, the
 //! `man` page. Exit codes: 0 done, 1 a run failed, 2 bad input (arguments, scenario, an output
-//! folder that exists).
+//! folder that exists), 130 interrupted.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -22,7 +22,8 @@ pub const VERSION: &str = concat!(
 /// What `--help` says after the commands.
 const AFTER_HELP: &str = "\
 Exit codes: 0 done; 1 a run failed (a simulation went unstable, a file could not be written);
-2 bad input (arguments, a scenario, law or bed file, an output folder that exists).
+2 bad input (arguments, a scenario, law or bed file, an output folder that exists or is held by
+another run, a resume against another scenario); 130 interrupted (continue with --resume).
 
 Paths written in a scenario are relative to the scenario's folder; paths given on the command
 line are relative to the working directory. See docs/scenarios.md and docs/tutorial.md.";
