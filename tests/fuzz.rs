@@ -193,9 +193,13 @@ fn files(dir: &Path, skip: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// One input to mutate: its name, its text and, for a bed or law file, the scenario (name and
+/// text) that reads it.
+type Input = (String, String, Option<(String, String)>);
+
 /// The inputs: each shipped scenario with its law and bed paths made absolute, and each bed and
 /// law file under a scenario that uses it.
-fn inputs() -> Vec<(String, String, Option<(String, String)>)> {
+fn inputs() -> Vec<Input> {
     let s = root().join("scenarios");
     let absolute = |text: &str| {
         text.replace(

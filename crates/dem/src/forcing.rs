@@ -33,6 +33,9 @@ pub(crate) struct Forcing {
     pub forces: Vec<ExternalForce>,
     /// Per body (N): what the energy account charges the drift with.
     pub external: Vec<DVec3>,
+    /// Per force: where in a tabulated history the last evaluation was (a hint; any value is
+    /// correct), so a long record costs a step no more than a pulse.
+    hints: Vec<usize>,
 }
 
 impl Forcing {
@@ -73,16 +76,55 @@ impl Forcing {
             Scheme::VelocityVerlet => (0.5 * dt, 0.5 * dt),
             Scheme::SymplecticEuler => (0.0, dt),
         };
-        for f in &self.forces {
+        self.hints.resize(self.forces.len(), 0);
+        for (f, hint) in self.forces.iter().zip(&mut self.hints) {
             let t = time - f.start;
-            self.external[f.body] += f.direction * f.history.mean_over(t - before, t + after);
+            self.external[f.body] +=
+                f.direction * f.history.mean_over_hinted(t - before, t + after, hint);
         }
-        for f in &self.forces {
-            load[f.body].force += self.external[f.body];
+        // Each body's sum once, however many forces act on it (the first force on a body
+        // carries it): a grain under a record's three components takes their sum, not thrice it.
+        for (i, f) in self.forces.iter().enumerate() {
+            if self.forces[..i].iter().all(|g| g.body != f.body) {
+                load[f.body].force += self.external[f.body];
+            }
         }
     }
 
     pub fn heap_bytes(&self) -> usize {
         self.external.capacity() * 24
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Forces on one body add up, once: two forces on body 0 give their sum, the one on body 1
+    /// its own (a body's sum used to be added once per force acting on it).
+    #[test]
+    fn several_forces_on_one_body_add_up_once() {
+        let constant = |f: f64| History::rectangular(f, 1.0).unwrap();
+        let mut forcing = Forcing::default();
+        forcing.push_body();
+        forcing.push_body();
+        for (body, direction, f) in [
+            (0, DVec3::X, 2.0),
+            (0, DVec3::Y, 3.0),
+            (1, DVec3::Z, 5.0),
+            (0, DVec3::X, 0.5),
+        ] {
+            forcing.forces.push(ExternalForce {
+                body,
+                direction,
+                history: constant(f),
+                start: 0.0,
+            });
+        }
+        let mut load = vec![Load::default(); 2];
+        forcing.apply(0.5, 1e-3, Scheme::VelocityVerlet, false, &mut load);
+        assert_eq!(load[0].force, DVec3::new(2.5, 3.0, 0.0));
+        assert_eq!(load[1].force, DVec3::new(0.0, 0.0, 5.0));
+        assert_eq!(forcing.external[0], DVec3::new(2.5, 3.0, 0.0));
     }
 }

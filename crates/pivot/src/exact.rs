@@ -132,6 +132,7 @@ pub struct Outcome {
 struct Run<'a> {
     pivot: &'a Pivot,
     forcing: &'a Forcing,
+    lift: Option<&'a Forcing>,
     options: &'a Options,
     forcing_end: f64,
     t: f64,
@@ -144,12 +145,18 @@ struct Run<'a> {
 
 impl<'a> Run<'a> {
     /// At rest at θ0 at t = 0.
-    fn new(pivot: &'a Pivot, forcing: &'a Forcing, options: &'a Options) -> Self {
+    fn new(
+        pivot: &'a Pivot,
+        forcing: &'a Forcing,
+        lift: Option<&'a Forcing>,
+        options: &'a Options,
+    ) -> Self {
         Self {
             pivot,
             forcing,
+            lift,
             options,
-            forcing_end: forcing.end(),
+            forcing_end: lift.map_or(forcing.end(), |l| forcing.end().max(l.end())),
             t: 0.0,
             y: (pivot.theta0, 0.0),
             rate_at_end: None,
@@ -186,7 +193,11 @@ impl<'a> Run<'a> {
         let (pivot, options, out) = (self.pivot, self.options, &mut self.out);
         let (t, y) = (self.t, self.y);
         let force = self.forcing.at(t);
-        if out.contact_lost_at.is_none() && pivot.radial_support(force, y.0, y.1) < 0.0 {
+        // A lift takes weight off the supports: the rolling assumption checked with it.
+        let lifted = self.lift.map_or(0.0, |l| l.at(t));
+        let support = pivot.radial_support(force, y.0, y.1)
+            - lifted * pivot.radial_support(0.0, y.0, 0.0) / pivot.weight;
+        if out.contact_lost_at.is_none() && support < 0.0 {
             out.contact_lost_at = Some(t);
         }
         if let Some(mu) = options.friction {
@@ -303,17 +314,146 @@ fn turning_point(pivot: &Pivot, energy: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// The state of the rolling grain at a time: what one span of a long record hands the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct State {
+    /// Time (s, the forcing's clock).
+    pub t: f64,
+    /// θ (rad).
+    pub theta: f64,
+    /// θ' (rad/s).
+    pub theta_rate: f64,
+}
+
+impl State {
+    /// At rest in the pocket (θ0) at time `t`.
+    pub fn at_rest(pivot: &Pivot, t: f64) -> Self {
+        Self {
+            t,
+            theta: pivot.theta0,
+            theta_rate: 0.0,
+        }
+    }
+}
+
+/// What one span of a forcing did to the grain ([`simulate_span`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Span {
+    /// Largest θ reached in the span (rad), between steps by the Hermite cubic.
+    pub theta_max: f64,
+    /// When the centre crossed the crest (s, the forcing's clock), if it did in the span.
+    pub crest_time: Option<f64>,
+    /// When it reached the next pocket (s): the span then ends, at the end of that step.
+    pub landing_time: Option<f64>,
+    /// First time in the span the pivot contacts would have to pull (s).
+    pub contact_lost_at: Option<f64>,
+    /// The state at the span's end (its `until`, or the landing).
+    pub end: State,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// Runs the exact model over one span of a long forcing, from `start` (any state) until `until`
+/// (s, the forcing's clock) or the landing in the next pocket, whichever comes first; the next
+/// span goes on from [`Span::end`]. A record cut into spans gives the same motion as one run
+/// over it, up to the integrator's tolerance (the steps restart at each cut), and tells what
+/// each span did: a grain still rocking from one event meets the next one.
+pub fn simulate_span(
+    pivot: &Pivot,
+    forcing: &Forcing,
+    lift: Option<&Forcing>,
+    start: State,
+    until: f64,
+    options: &Options,
+) -> Result<Span> {
+    if !(start.t.is_finite() && start.theta.is_finite() && start.theta_rate.is_finite()) {
+        return Err(PivotError::BadInput {
+            what: "span: the start state is not finite",
+        });
+    }
+    if !(until.is_finite() && until > start.t) {
+        return Err(PivotError::BadInput {
+            what: "span: `until` must be finite and after the start",
+        });
+    }
+    let opts = Options {
+        record: false,
+        stop_after_forcing: false,
+        ..*options
+    };
+    let mut stepper = Stepper::new(pivot, forcing, lift, options.integrator)?;
+    let mut run = Run::new(pivot, forcing, lift, &opts);
+    run.t = start.t;
+    run.y = (start.theta.max(pivot.theta0), start.theta_rate);
+    run.out.theta_max = run.y.0;
+    // No "returned" or "forcing ended" inside a span: only `until` and the landing end it.
+    run.forcing_end = f64::INFINITY;
+    run.rate_at_end = Some(0.0);
+    let mut stops = forcing.breakpoints_between(start.t, until);
+    if let Some(lift) = lift {
+        stops.extend(lift.breakpoints_between(start.t, until));
+        stops.sort_by(f64::total_cmp);
+        stops.dedup();
+    }
+    stops.push(until);
+    run.record();
+    'segments: for &stop in &stops {
+        stepper.enter_piece(0.5 * (run.t + stop));
+        while run.t < stop {
+            let (h, Some(y_new)) = stepper.step(run.t, run.y, stop) else {
+                continue;
+            };
+            if run.advance(h, y_new)?.is_some() {
+                break 'segments;
+            }
+        }
+    }
+    Ok(Span {
+        theta_max: run.out.theta_max,
+        crest_time: run.out.crest_time,
+        landing_time: run.out.landing_time,
+        contact_lost_at: run.out.contact_lost_at,
+        end: State {
+            t: run.t,
+            theta: run.y.0,
+            theta_rate: run.y.1,
+        },
+        steps: run.out.steps,
+    })
+}
+
 /// Runs the exact model for a forcing from rest at θ0.
 pub fn simulate(pivot: &Pivot, forcing: &Forcing, options: &Options) -> Result<Outcome> {
-    let limit = forcing.end() + options.time_limit.unwrap_or(100.0 * pivot.free_fall_time());
-    let mut stepper = Stepper::new(pivot, forcing, options.integrator)?;
-    let mut run = Run::new(pivot, forcing, options);
-    // Segments between breakpoints of the forcing, then free motion after it.
+    simulate_with_lift(pivot, forcing, None, options)
+}
+
+/// Runs the exact model from rest at θ0 for a force along the flow and, if given, a lift (N,
+/// straight up, against gravity: the flow's lift on the grain, or a buoyancy): the rolling
+/// equation with the weight less the lift, m_mod R θ'' = F (a_f sin θ + b_f cos θ) +
+/// (W − L)(a_g sin θ + b_g cos θ).
+pub fn simulate_with_lift(
+    pivot: &Pivot,
+    forcing: &Forcing,
+    lift: Option<&Forcing>,
+    options: &Options,
+) -> Result<Outcome> {
+    let end = lift.map_or(forcing.end(), |l| forcing.end().max(l.end()));
+    let limit = end + options.time_limit.unwrap_or(100.0 * pivot.free_fall_time());
+    let mut stepper = Stepper::new(pivot, forcing, lift, options.integrator)?;
+    let mut run = Run::new(pivot, forcing, lift, options);
+    // Segments between breakpoints of the forcing (and the lift), then free motion after it.
     let mut stops: Vec<f64> = forcing
         .breakpoints()
         .into_iter()
+        .chain(lift.map(Forcing::breakpoints).unwrap_or_default())
         .filter(|&b| b > 0.0)
         .collect();
+    if lift.is_some() {
+        stops.sort_by(f64::total_cmp);
+        stops.dedup();
+    }
     stops.push(limit);
     run.record();
     'segments: for &stop in &stops {

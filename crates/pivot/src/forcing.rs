@@ -233,6 +233,55 @@ impl Forcing {
         total / (b - a)
     }
 
+    /// The mean force over [a, b] as [`Forcing::mean_over`] gives it, for a caller whose
+    /// intervals move forward in time (an engine's steps): `hint`, kept by the caller from one
+    /// call to the next, is where the last interval's samples were, so a tabulated record's
+    /// samples are found by a step or two forward instead of a bisection, and its pieces —
+    /// linear — are integrated by the trapezoid rule, exactly. A long record then costs a step
+    /// what a pulse does. Any `hint` gives the right answer (a stale one costs a bisection).
+    #[inline]
+    pub fn mean_over_hinted(&self, a: f64, b: f64, hint: &mut usize) -> f64 {
+        let Self::Tabulated(series) = self else {
+            return self.mean_over(a, b);
+        };
+        if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+            return self.at(a);
+        }
+        let (times, forces) = (&series.times, &series.forces);
+        let n = times.len();
+        // The first sample after a.
+        let mut j = (*hint).min(n);
+        if j > 0 && times[j - 1] > a {
+            j = times.partition_point(|&x| x <= a);
+        } else {
+            let mut walked = 0;
+            while j < n && times[j] <= a {
+                j += 1;
+                walked += 1;
+                if walked == 8 {
+                    j += times[j..].partition_point(|&x| x <= a);
+                    break;
+                }
+            }
+        }
+        *hint = j;
+        let value = |k: usize, t: f64| {
+            let (t0, t1) = (times[k - 1], times[k]);
+            forces[k - 1] + (t - t0) / (t1 - t0) * (forces[k] - forces[k - 1])
+        };
+        let (mut total, mut lo) = (0.0, a);
+        while lo < b {
+            let hi = if j < n { times[j].min(b) } else { b };
+            // Before the first sample and after the last the record is zero.
+            if j > 0 && j < n {
+                total += 0.5 * (hi - lo) * (value(j, lo) + value(j, hi));
+            }
+            lo = hi;
+            j += 1;
+        }
+        total / (b - a)
+    }
+
     /// When the force is last non-zero (s).
     pub fn end(&self) -> f64 {
         match self {
@@ -263,6 +312,30 @@ impl Forcing {
         }
     }
 
+    /// The breakpoints strictly between `a` and `b` (s), in order: those of
+    /// [`Forcing::breakpoints`], found by bisection in a tabulated record, so that a long record
+    /// cut into many spans costs each span only its own samples.
+    pub fn breakpoints_between(&self, a: f64, b: f64) -> Vec<f64> {
+        match self {
+            Self::Tabulated(series) => {
+                let t = &series.times;
+                let lo = t.partition_point(|&x| x <= a);
+                let hi = t.partition_point(|&x| x < b);
+                let mut out = Vec::with_capacity(hi.saturating_sub(lo) + 1);
+                if t[0] > 0.0 && a < 0.0 && b > 0.0 {
+                    out.push(0.0);
+                }
+                out.extend(t[lo..hi.max(lo)].iter().copied().filter(|&x| x >= 0.0));
+                out
+            }
+            Self::Pulse { .. } => self
+                .breakpoints()
+                .into_iter()
+                .filter(|&x| x > a && x < b)
+                .collect(),
+        }
+    }
+
     /// Largest force of the record (N).
     pub fn peak(&self) -> f64 {
         match self {
@@ -275,6 +348,40 @@ impl Forcing {
 #[cfg(test)]
 mod mean_tests {
     use super::*;
+
+    /// The hinted mean is the quadrature's, to rounding, on intervals inside a piece, across
+    /// samples, before, over and after the record, with fresh, carried and stale hints.
+    #[test]
+    fn the_hinted_mean_is_the_mean() {
+        let times: Vec<f64> = (0..200)
+            .map(|k| 0.5 + k as f64 * 1e-2 + 1e-4 * (k % 7) as f64)
+            .collect();
+        let forces: Vec<f64> = (0..200).map(|k| ((k as f64) * 0.37).sin() + 1.5).collect();
+        let f = Forcing::Tabulated(Series::new(times, forces).unwrap());
+        let mut hint = 0;
+        let mut a = 0.0;
+        while a < 3.0 {
+            for width in [1e-5, 3e-3, 2.5e-2] {
+                let (m, h) = (
+                    f.mean_over(a, a + width),
+                    f.mean_over_hinted(a, a + width, &mut hint),
+                );
+                assert!(
+                    (m - h).abs() <= 1e-13 * m.abs().max(1.0),
+                    "[{a}, +{width}]: {m} vs {h}"
+                );
+                let mut stale = 150;
+                let s = f.mean_over_hinted(a, a + width, &mut stale);
+                assert!((m - s).abs() <= 1e-13 * m.abs().max(1.0));
+            }
+            a += 7.3e-4;
+        }
+        let p = Forcing::rectangular(2.0, 1e-3).unwrap();
+        assert_eq!(
+            p.mean_over_hinted(0.0, 5e-4, &mut hint),
+            p.mean_over(0.0, 5e-4)
+        );
+    }
 
     /// Summed over steps that straddle the pulse's ends, the step means give the exact impulse:
     /// rounding only for the linear records, (dt/T)⁶ for the half-sine.

@@ -403,6 +403,15 @@ impl Pivot {
             + self.weight * tangential(self.gravity_components, theta)
     }
 
+    /// The net force along the path at θ (N) under a force F along the flow and a lift L (N,
+    /// straight up, against gravity): as [`Pivot::tangential_force`] with the weight less the
+    /// lift.
+    #[inline]
+    pub fn tangential_load(&self, force: f64, lift: f64, theta: f64) -> f64 {
+        force * tangential(self.force_components, theta)
+            + (self.weight - lift) * tangential(self.gravity_components, theta)
+    }
+
     /// The radial support the rolling needs at θ with rate θ' under force F: the sum of the normal
     /// forces of the pivot contacts along the lever (N). Negative means contact is lost.
     #[inline]

@@ -40,7 +40,8 @@ pub use closed_form::{
 };
 pub use error::{PivotError, Result};
 pub use exact::{
-    End, Integrator, Options, Outcome, Sample, critical_duration, critical_force, simulate,
+    End, Integrator, Options, Outcome, Sample, Span, State, critical_duration, critical_force,
+    simulate, simulate_span, simulate_with_lift,
 };
 pub use forcing::{Forcing, Series, Shape};
 pub use geometry::{MassModel, Pivot, Pivoting, Pocket, Setting, Sphere};

@@ -91,6 +91,9 @@ pub enum SeriesKind {
     Points,
     /// A polyline with a marker at every point.
     LinePoints,
+    /// A filled bar from zero (or the bottom of the plot) to each point, [`Series::bar_width`]
+    /// wide in data units (set the axes' ranges: they are not widened to show the bars' width).
+    Bars,
 }
 
 /// Marker shape, so that classes stay distinguishable in greyscale.
@@ -162,6 +165,8 @@ pub struct Series {
     /// Marker size relative to the default (1): smaller markers keep a dense grid of points
     /// apart. The legend draws the marker at its default size.
     pub marker_scale: f64,
+    /// Width of each bar of a `Bars` series, in data units of x (linear axis).
+    pub bar_width: f64,
     /// Abscissae (data units). Non-finite entries are skipped.
     pub x: Vec<f64>,
     /// Ordinates (data units), same length as `x`. Non-finite entries are skipped.
@@ -178,8 +183,18 @@ impl Series {
             marker: Marker::Circle,
             dash: Dash::Solid,
             marker_scale: 1.0,
+            bar_width: 0.8,
             x,
             y,
+        }
+    }
+
+    /// A bar series (colour 0), bars `width` wide in data units of x.
+    pub fn bars(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>, width: f64) -> Self {
+        Self {
+            kind: SeriesKind::Bars,
+            bar_width: width,
+            ..Self::line(name, x, y)
         }
     }
 

@@ -290,6 +290,12 @@ pub fn describe(l: &Loaded, allow_large: bool) -> Result<String, RunnerError> {
         p.modified_mass / p.mass,
         p.static_threshold()
     );
+    let f = pl.flow.normalize_or_zero();
+    let _ = writeln!(
+        t,
+        "  flow      along ({:.4}, {:.4}, {:.4}): the pushes' direction and a record's streamwise axis",
+        f.x, f.y, f.z
+    );
     let _ = writeln!(
         t,
         "  scales    W = m g = {:.4e} N, t_ff = √(2d/g) = {:.4} ms, m g d = {:.4e} J",

@@ -79,6 +79,18 @@ pub enum RunnerError {
         /// What is wrong, with the valid range.
         message: String,
     },
+    /// A record file (CSV) that cannot be used: the file, its line and column, what is wrong.
+    #[error("{}:{line}: {column}: {message}", file.display())]
+    Record {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line (the header is line 1; 0 when the file cannot be read).
+        line: usize,
+        /// The column.
+        column: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A run cannot be resumed from what is in its output folder.
     #[error("{}: cannot resume: {message}", path.display())]
     Resume {

@@ -14,6 +14,8 @@ use crate::geometry::Pivot;
 struct Model<'a> {
     pivot: &'a Pivot,
     forcing: &'a Forcing,
+    /// A lift (N, against gravity), when there is one.
+    lift: Option<&'a Forcing>,
     inv_inertia: f64,
     /// A time inside the current smooth piece of the forcing (steps never cross a breakpoint).
     piece: f64,
@@ -24,7 +26,13 @@ impl Model<'_> {
     #[inline]
     fn rhs(&self, t: f64, theta: f64, rate: f64) -> (f64, f64) {
         let force = self.forcing.on_piece(t, self.piece);
-        let accel = self.pivot.tangential_force(force, theta) * self.inv_inertia;
+        let net = match self.lift {
+            None => self.pivot.tangential_force(force, theta),
+            Some(lift) => self
+                .pivot
+                .tangential_load(force, lift.on_piece(t, self.piece), theta),
+        };
+        let accel = net * self.inv_inertia;
         if theta <= self.pivot.theta0 && rate <= 0.0 && accel <= 0.0 {
             (0.0, 0.0)
         } else {
@@ -132,6 +140,7 @@ impl<'a> Stepper<'a> {
     pub(super) fn new(
         pivot: &'a Pivot,
         forcing: &'a Forcing,
+        lift: Option<&'a Forcing>,
         integrator: Integrator,
     ) -> Result<Self> {
         let scale = time_scale(pivot, forcing.peak());
@@ -147,6 +156,7 @@ impl<'a> Stepper<'a> {
         let model = Model {
             pivot,
             forcing,
+            lift,
             inv_inertia: 1.0 / (pivot.modified_mass * pivot.path_radius),
             piece: 0.0,
         };

@@ -3,7 +3,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::lines::{dash_pattern, dash_polyline};
+use super::lines::{dash_pattern, dash_polyline, split_sharp_corners};
 use crate::font::FONT;
 use crate::model::{Dash, Marker, PALETTE};
 
@@ -132,8 +132,10 @@ pub(super) fn draw_polyline<DB: DrawingBackend>(
     k: f64,
 ) -> DrawResult<()> {
     for piece in dash_polyline(pts, &dash_pattern(dash, k)) {
-        let ipts: Vec<(i32, i32)> = piece.iter().copied().map(round).collect();
-        area.draw(&PathElement::new(ipts, style)).map_err(err)?;
+        for part in split_sharp_corners(&piece) {
+            let ipts: Vec<(i32, i32)> = part.iter().copied().map(round).collect();
+            area.draw(&PathElement::new(ipts, style)).map_err(err)?;
+        }
     }
     Ok(())
 }

@@ -316,7 +316,14 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         let sx1 = sx0 + lb.sample_w;
         if let Some(s) = series {
             let col = colour(s.colour);
-            if s.kind != SeriesKind::Points {
+            if s.kind == SeriesKind::Bars {
+                let h = 5.0 * k;
+                area.draw(&Rectangle::new(
+                    [round((sx0, cy - h)), round((sx1, cy + h))],
+                    col.filled(),
+                ))
+                .map_err(err)?;
+            } else if s.kind != SeriesKind::Points {
                 draw_polyline(
                     area,
                     &[(sx0, cy), (sx1, cy)],
@@ -325,7 +332,7 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
                     k,
                 )?;
             }
-            if s.kind != SeriesKind::Line {
+            if !matches!(s.kind, SeriesKind::Line | SeriesKind::Bars) {
                 draw_marker(area, s.marker, round(((sx0 + sx1) / 2.0, cy)), col, k)?;
             }
         }

@@ -82,6 +82,34 @@ pub(super) fn clip_polyline(
     out
 }
 
+/// Split a pixel-space polyline at its sharp corners (turning by more than 120°) and drop its
+/// zero-length segments: a thick path is stroked with mitred joins, whose spike at a corner of
+/// interior angle α reaches w / sin(α/2) past it — far out of the plot for a record's
+/// up-and-down needles. Pieces meet end to end, so the line looks the same everywhere else.
+pub(super) fn split_sharp_corners(pts: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut out = vec![];
+    let mut cur: Vec<(f64, f64)> = vec![];
+    for &p in pts {
+        if cur.last() == Some(&p) {
+            continue;
+        }
+        if cur.len() >= 2 {
+            let (a, b) = (cur[cur.len() - 2], cur[cur.len() - 1]);
+            let (u, v) = ((b.0 - a.0, b.1 - a.1), (p.0 - b.0, p.1 - b.1));
+            let dot = u.0 * v.0 + u.1 * v.1;
+            let norms = (u.0.hypot(u.1)) * (v.0.hypot(v.1));
+            if dot < -0.5 * norms {
+                out.push(std::mem::replace(&mut cur, vec![b]));
+            }
+        }
+        cur.push(p);
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
 /// Split a pixel-space polyline into the "on" pieces of a dash pattern (lengths in px).
 pub(super) fn dash_polyline(pts: &[(f64, f64)], pattern: &[f64]) -> Vec<Vec<(f64, f64)>> {
     if pattern.is_empty() || pts.len() < 2 {
@@ -130,6 +158,23 @@ pub(super) fn dash_pattern(d: Dash, k: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
+    /// A needle (up and straight back down) is cut at its tip; gentle bends are kept whole;
+    /// repeated points are dropped.
+    #[test]
+    fn sharp_corners_are_cut_and_gentle_ones_kept() {
+        let needle = [(0.0, 0.0), (1.0, 10.0), (1.0, 10.0), (2.0, 0.0), (3.0, 0.5)];
+        let pieces = super::split_sharp_corners(&needle);
+        assert_eq!(
+            pieces,
+            vec![
+                vec![(0.0, 0.0), (1.0, 10.0)],
+                vec![(1.0, 10.0), (2.0, 0.0), (3.0, 0.5)]
+            ]
+        );
+        let bend = [(0.0, 0.0), (1.0, 1.0), (2.0, 1.5), (3.0, 1.0)];
+        assert_eq!(super::split_sharp_corners(&bend), vec![bend.to_vec()]);
+    }
+
     use super::*;
 
     #[test]

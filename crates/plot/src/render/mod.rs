@@ -452,6 +452,30 @@ fn draw_ref_lines<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A bar series: a filled rectangle from zero (or the plot's bottom) to each point, clipped.
+fn draw_bars<DB: DrawingBackend>(
+    screen: &DrawingArea<DB, Shift>,
+    p: &Prepared<'_>,
+    pm: &PixelMap,
+    col: RGBColor,
+) -> DrawResult<()> {
+    let (xr, yr) = (pm.xr, pm.yr);
+    let half = 0.5 * p.src.bar_width;
+    let base = 0.0f64.clamp(yr.0, yr.1);
+    for &(x, y) in &p.points {
+        let (x0, x1) = ((x - half).max(xr.0), (x + half).min(xr.1));
+        let top = y.clamp(yr.0, yr.1);
+        if x1 <= x0 || top == base {
+            continue;
+        }
+        let (a, b) = (round(pm.map((x0, base))), round(pm.map((x1, top))));
+        screen
+            .draw(&Rectangle::new([a, b], col.filled()))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
 /// The series' lines (clipped to the plot) and markers (those inside it).
 fn draw_series<DB: DrawingBackend>(
     screen: &DrawingArea<DB, Shift>,
@@ -462,6 +486,10 @@ fn draw_series<DB: DrawingBackend>(
     let (xr, yr) = (pm.xr, pm.yr);
     for p in prepared {
         let col = colour(p.src.colour);
+        if p.src.kind == SeriesKind::Bars {
+            draw_bars(screen, p, pm, col)?;
+            continue;
+        }
         if p.src.kind != SeriesKind::Points {
             for line in &p.lines {
                 for piece in clip_polyline(line, xr, yr) {

@@ -5,7 +5,7 @@ use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::{COLUMNS, Id, Measured, Observed, Row, csv_line};
+use super::{COLUMNS, Confusion, Id, Measured, Observed, Row, csv_line};
 use crate::RunnerError;
 
 /// A row read back from `results.csv` when resuming: its study and key, and the measured
@@ -48,6 +48,34 @@ impl Stored {
             "" => None,
             o => Some(Observed::parse(o)?),
         };
+        let n = |name: &str| -> Option<Option<usize>> {
+            match col(name) {
+                "" => Some(None),
+                s => s.parse().ok().map(Some),
+            }
+        };
+        let confusion = match (
+            n("events")?,
+            n("hits")?,
+            n("misses")?,
+            n("false_alarms")?,
+            n("correct_rejections")?,
+        ) {
+            (
+                Some(events),
+                Some(hits),
+                Some(misses),
+                Some(false_alarms),
+                Some(correct_rejections),
+            ) => Some(Confusion {
+                events,
+                hits,
+                misses,
+                false_alarms,
+                correct_rejections,
+            }),
+            _ => None,
+        };
         let c = match (f("c_n_v2")?, f("c_ci95_lo_n_v2")?, f("c_ci95_hi_n_v2")?) {
             (Some(c), Some(lo), Some(hi)) => Some((c, (lo, hi))),
             _ => None,
@@ -69,6 +97,8 @@ impl Stored {
                 dt_s: f("dt_s")?,
                 error: f("error")?,
                 c,
+                confusion,
+                entrainments: n("entrainments")?,
                 wall_s: col("wall_s").parse().ok()?,
                 note: col("note").into(),
             },

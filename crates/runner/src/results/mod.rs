@@ -16,7 +16,7 @@ use crate::level::{Engine, Level};
 
 /// The column names of `results.csv`, in order; each is documented with its unit in
 /// `docs/scenarios.md`. An empty cell is "not computed" (or does not apply to the row).
-pub const COLUMNS: [&str; 29] = [
+pub const COLUMNS: [&str; 35] = [
     "study",
     "kind",
     "engine",
@@ -43,6 +43,12 @@ pub const COLUMNS: [&str; 29] = [
     "c_n_v2",
     "c_ci95_lo_n_v2",
     "c_ci95_hi_n_v2",
+    "events",
+    "hits",
+    "misses",
+    "false_alarms",
+    "correct_rejections",
+    "entrainments",
     "wall_s",
     "key",
     "note",
@@ -65,6 +71,8 @@ pub enum Kind {
     Impact,
     /// The virtual electromagnet experiment.
     Electromagnet,
+    /// A force or flow record driving the pocket, its events judged by the criteria.
+    Record,
 }
 
 impl Kind {
@@ -78,6 +86,7 @@ impl Kind {
             Kind::Convergence => "convergence",
             Kind::Impact => "impact",
             Kind::Electromagnet => "electromagnet",
+            Kind::Record => "record",
         }
     }
 }
@@ -119,6 +128,57 @@ pub enum Case {
     },
     /// The magnet constant fitted to the force fits.
     FitC,
+    /// A whole record driving a model, the grain carried from event to event.
+    Drive,
+    /// A predictor of entrainment judged against a model driven by a record, at a critical
+    /// force level (F/W).
+    Predictor {
+        /// Which predictor.
+        predictor: Predictor,
+        /// The critical force level F_c/W that defines the events.
+        critical_f_over_w: f64,
+    },
+}
+
+/// A predictor of entrainment by an impulse event (the Record study).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Predictor {
+    /// The impulse criterion with the exact model's critical impulse I_cr(T).
+    CriterionExact,
+    /// The impulse criterion with Eq. 5's critical impulse.
+    CriterionEq5,
+    /// The peak force alone: every excursion above the critical level entrains.
+    PeakForce,
+    /// The exact rolling model driven by the whole record (judged against the DEM).
+    PivotDriven,
+}
+
+impl Predictor {
+    /// The name in the `case` column and the events file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Predictor::CriterionExact => "criterion_exact",
+            Predictor::CriterionEq5 => "criterion_eq5",
+            Predictor::PeakForce => "peak_force",
+            Predictor::PivotDriven => "pivot_driven",
+        }
+    }
+}
+
+/// A confusion table: how a predictor's verdicts on a record's events compare with what a
+/// model did. Each event is one trial; an entrainment outside every event is a miss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Confusion {
+    /// Events judged (those met by a grain in its pocket).
+    pub events: usize,
+    /// Predicted, and it entrained.
+    pub hits: usize,
+    /// Not predicted, and it entrained (or an entrainment with no event at this level).
+    pub misses: usize,
+    /// Predicted, and it did not entrain.
+    pub false_alarms: usize,
+    /// Not predicted, and it did not entrain.
+    pub correct_rejections: usize,
 }
 
 impl Case {
@@ -131,6 +191,8 @@ impl Case {
             Case::Shot { .. } => "shot",
             Case::FitForce { .. } => "fit_force",
             Case::FitC => "fit_c",
+            Case::Drive => "drive",
+            Case::Predictor { predictor, .. } => predictor.name(),
         }
     }
 
@@ -221,6 +283,10 @@ pub struct Measured {
     pub error: Option<f64>,
     /// A fitted magnet constant c of F = c V² (N/V²), and its 95 % confidence interval.
     pub c: Option<(f64, (f64, f64))>,
+    /// A predictor's confusion table (the Record study).
+    pub confusion: Option<Confusion>,
+    /// Entrainments seen when a record drove a model (the Record study).
+    pub entrainments: Option<usize>,
     /// Wall-clock time of this row (s).
     pub wall_s: f64,
     /// Free text.
@@ -241,6 +307,10 @@ fn number(x: Option<f64>) -> String {
         Some(x) if !x.is_nan() => format!("{x:e}"),
         _ => String::new(),
     }
+}
+
+fn count(x: Option<usize>) -> String {
+    x.map(|n| n.to_string()).unwrap_or_default()
 }
 
 impl Row {
@@ -294,6 +364,12 @@ impl Row {
             number(c.map(|c| c.0)),
             number(c.map(|c| c.1.0)),
             number(c.map(|c| c.1.1)),
+            count(m.confusion.map(|c| c.events)),
+            count(m.confusion.map(|c| c.hits)),
+            count(m.confusion.map(|c| c.misses)),
+            count(m.confusion.map(|c| c.false_alarms)),
+            count(m.confusion.map(|c| c.correct_rejections)),
+            count(m.entrainments),
             format!("{:.6}", m.wall_s),
             id.key.clone(),
             m.note.clone(),

@@ -6,6 +6,7 @@
 pub mod convergence;
 pub mod electromagnet;
 pub mod impact;
+pub mod record;
 pub mod run;
 pub mod sweep;
 pub mod theory;
@@ -76,6 +77,8 @@ pub enum Study {
     Convergence(convergence::ConvergenceSpec),
     /// Single impacts (Chung & Ooi's benchmarks), with their own Hertz–Mindlin law.
     Impact(impact::ImpactSpec),
+    /// A force or flow record driving the pocket; its events judged by the criteria.
+    Record(record::RecordSpec),
 }
 
 impl Study {
@@ -89,6 +92,7 @@ impl Study {
             Study::Electromagnet(s) => s,
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
+            Study::Record(s) => s,
         }
     }
 
@@ -107,6 +111,7 @@ impl Study {
             Study::Electromagnet(_) => "Electromagnet",
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
+            Study::Record(_) => "Record",
         }
     }
 }
