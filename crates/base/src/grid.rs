@@ -4,6 +4,25 @@
 
 use glam::DVec3;
 
+/// The memory a grid needs could not be reserved ([`Grid::try_new`], [`Grid::try_rebuild`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutOfMemory {
+    /// Bytes asked for: 4 a point twice (items, each point's cell) and 4 a cell.
+    pub bytes: u128,
+}
+
+impl std::fmt::Display for OutOfMemory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "cannot reserve {} bytes for a neighbour grid",
+            self.bytes
+        )
+    }
+}
+
+impl std::error::Error for OutOfMemory {}
+
 /// Points binned into cubic cells; `items[start[c]..start[c + 1]]` are the points of cell `c`,
 /// in ascending index order, and cells are laid out x fastest, then y, then z.
 #[derive(Debug, Clone, Default)]
@@ -21,16 +40,75 @@ impl Grid {
     /// Bins points `0..n` (`point(i)`) into cells of edge at least `cell` (the caller picks
     /// about the largest diameter; a cell that is not finite and > 0 becomes the whole extent).
     /// The edge is enlarged by factors of 1.5 until there are at most 2n + 64 cells, so memory
-    /// stays O(n) whatever the spread of the points. `n` must fit in `u32`.
+    /// stays O(n) whatever the spread of the points. `n` must fit in `u32`. Aborts, as any
+    /// allocation does, when the memory cannot be had; [`Grid::try_new`] returns an error.
     pub fn new(n: usize, point: impl Fn(usize) -> DVec3, cell: f64) -> Grid {
         let mut grid = Grid::default();
         grid.rebuild(n, point, cell);
         grid
     }
 
+    /// [`Grid::new`], but memory the machine cannot give is an error rather than an abort: for
+    /// a grid sized by a user's input (a bed of 10⁸ spheres needs ~2 GB of grid), where an
+    /// abort would end the program without saying which input asked for too much.
+    pub fn try_new(
+        n: usize,
+        point: impl Fn(usize) -> DVec3,
+        cell: f64,
+    ) -> Result<Grid, OutOfMemory> {
+        let mut grid = Grid::default();
+        grid.try_rebuild(n, point, cell)?;
+        Ok(grid)
+    }
+
     /// Bins a new set of points as [`Grid::new`] does, reusing this grid's memory: moving
     /// bodies rebin often, and once the buffers are large enough a rebuild allocates nothing.
     pub fn rebuild(&mut self, n: usize, point: impl Fn(usize) -> DVec3, cell: f64) {
+        self.layout(n, &point, cell);
+        self.fill(n, &point);
+    }
+
+    /// [`Grid::rebuild`], reserving the memory first and returning an error when it cannot be
+    /// had; the grid is then left as [`Grid::default()`], which must be rebuilt before it is
+    /// queried. The cells and their order are those of [`Grid::rebuild`].
+    pub fn try_rebuild(
+        &mut self,
+        n: usize,
+        point: impl Fn(usize) -> DVec3,
+        cell: f64,
+    ) -> Result<(), OutOfMemory> {
+        // After a clear, `try_reserve_exact(k)` makes room for k elements, so `fill` only writes
+        // into reserved memory. The two arrays of n come first: an impossible n fails before
+        // the points are scanned.
+        let reserve = |v: &mut Vec<u32>, k: usize| {
+            v.clear();
+            v.try_reserve_exact(k).is_ok()
+        };
+        let mut ncells = 0;
+        let reserved = reserve(&mut self.cell_of, n) && reserve(&mut self.items, n) && {
+            ncells = self.layout(n, &point, cell);
+            reserve(&mut self.start, ncells + 1)
+        };
+        if !reserved {
+            // Nothing half-built is left behind, and what was reserved is given back.
+            *self = Grid::default();
+            // The cells are at most 2n + 64, and that is the count until the layout is known.
+            let cells = if ncells == 0 {
+                2 * n as u128 + 64
+            } else {
+                ncells as u128
+            };
+            return Err(OutOfMemory {
+                bytes: 4 * (2 * n as u128 + cells + 1),
+            });
+        }
+        self.fill(n, &point);
+        Ok(())
+    }
+
+    /// Chooses the box, the cell edge and the cells along each axis for points `0..n` (see
+    /// [`Grid::new`]); returns the number of cells. Allocates nothing.
+    fn layout(&mut self, n: usize, point: &impl Fn(usize) -> DVec3, cell: f64) -> usize {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         for i in 0..n {
@@ -70,8 +148,14 @@ impl Grid {
             dims = [1; 3];
             cell = f64::INFINITY;
         }
-        let ncells = dims[0] * dims[1] * dims[2];
         (self.lo, self.cell, self.dims) = (lo, cell, dims);
+        dims[0] * dims[1] * dims[2]
+    }
+
+    /// Sorts points `0..n` into the cells [`Grid::layout`] chose (growing the buffers when they
+    /// are too small).
+    fn fill(&mut self, n: usize, point: &impl Fn(usize) -> DVec3) {
+        let ncells = self.dims[0] * self.dims[1] * self.dims[2];
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
         cell_of.extend((0..n).map(|i| self.cell_of(point(i)) as u32));
@@ -198,6 +282,34 @@ mod tests {
                 assert_eq!(found, [0, 1, 2]);
             }
         }
+    }
+
+    /// `try_new` and `try_rebuild` bin exactly as `new` and `rebuild` do (same cells, same
+    /// order), and a reservation that cannot succeed is an error, not an abort, found before
+    /// any point is read (the point function here would panic).
+    #[test]
+    fn fallible_builds_match_and_fail_cleanly() {
+        let mut rng = crate::random::Xoshiro256::new(11);
+        let pts: Vec<DVec3> = (0..300)
+            .map(|_| DVec3::new(rng.uniform(), rng.uniform(), 0.1 * rng.uniform()))
+            .collect();
+        let g = Grid::from_points(&pts, 0.03);
+        let t = Grid::try_new(pts.len(), |i| pts[i], 0.03).unwrap();
+        assert_eq!(
+            (t.lo, t.cell, t.dims, &t.start, &t.items),
+            (g.lo, g.cell, g.dims, &g.start, &g.items)
+        );
+        let mut r = Grid::from_points(&pts[..5], 1.0);
+        r.try_rebuild(pts.len(), |i| pts[i], 0.03).unwrap();
+        assert_eq!((&r.start, &r.items), (&g.start, &g.items));
+        let n = usize::MAX / 2;
+        let e = r
+            .try_rebuild(n, |_| panic!("no point is read"), 1.0)
+            .unwrap_err();
+        assert_eq!(e.bytes, 4 * (4 * n as u128 + 65));
+        assert!(e.to_string().starts_with("cannot reserve "), "{e}");
+        assert_eq!(r.dims, [0; 3]);
+        assert!(Grid::try_new(n, |_| DVec3::ZERO, 1.0).is_err());
     }
 
     /// A finite but huge extent with a tiny cell stays within the cell budget.
