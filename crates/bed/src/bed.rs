@@ -17,11 +17,12 @@ pub struct Spheres {
 }
 
 impl Spheres {
-    /// An empty set with room for `n` spheres; an error (not an abort) when the memory cannot
-    /// be had.
-    pub(crate) fn try_with_capacity(n: usize) -> Result<Self> {
+    /// An empty set with room for `n` spheres; an error naming `field` (not an abort) when the
+    /// memory cannot be had.
+    pub(crate) fn try_with_capacity(n: usize, field: &str, what: &'static str) -> Result<Self> {
         let fail = |_| BedError::OutOfMemory {
-            what: "the bed's spheres",
+            field: field.to_owned(),
+            what,
             bytes: n as u128 * Self::BYTES_PER_SPHERE as u128,
         };
         let mut s = Spheres::default();
@@ -221,9 +222,14 @@ mod tests {
     /// spheres overflow the byte count of a `Vec<DVec3>`, so this fails before allocating.
     #[test]
     fn an_impossible_reservation_is_an_error() {
-        let e = Spheres::try_with_capacity(usize::MAX / 8).unwrap_err();
+        let e = Spheres::try_with_capacity(usize::MAX / 8, "pieces", "spheres").unwrap_err();
         assert!(matches!(e, BedError::OutOfMemory { .. }), "{e:?}");
-        assert!(e.to_string().contains("cannot reserve"), "{e}");
-        assert_eq!(Spheres::try_with_capacity(3).unwrap().len(), 0);
+        assert!(e.to_string().starts_with("pieces: cannot reserve"), "{e}");
+        assert_eq!(
+            Spheres::try_with_capacity(3, "pieces", "spheres")
+                .unwrap()
+                .len(),
+            0
+        );
     }
 }

@@ -21,6 +21,14 @@ use crate::walls::build_wall;
 /// every index of the neighbour grids (≤ 2n + 64 cells, stored as `u32`) far inside `u32`.
 pub const MAX_SPHERES: usize = 200_000_000;
 
+/// Largest number of spheres in a bed whose specification places a grain (fixed and mobile
+/// together). Listing the pockets costs far more than the spheres: measured on a hexagonal layer,
+/// the build with a placement peaks at ~400 bytes a sphere (two 152-byte pockets a sphere, the
+/// neighbour lists and grids) and takes ~3.3 s a million spheres on the project's machine, so
+/// [`MAX_SPHERES`] would need ~80 GB and a quarter of an hour. 10⁷ spheres peak at ~4 GB and
+/// take ~40 s: a bed that large is refused by counting, before anything is allocated.
+pub const MAX_PLACED_SPHERES: usize = 10_000_000;
+
 /// Reads, parses, builds and validates a bed file. Relative CSV paths are relative to the
 /// file's directory; semantic errors are prefixed with the file name.
 pub fn load(path: impl AsRef<Path>) -> Result<Bed> {
@@ -81,11 +89,19 @@ impl BedSpec {
     /// The spheres of each CSV piece, read from `base_dir`; `None` for the other pieces.
     fn read_csv_pieces(&self, base_dir: &Path) -> Result<Vec<Option<Vec<SphereSpec>>>> {
         let mut lists: Vec<Option<Vec<SphereSpec>>> = Vec::with_capacity(self.pieces.len());
-        for piece in &self.pieces {
+        for (i, piece) in self.pieces.iter().enumerate() {
             lists.push(match &piece.kind {
                 PieceKind::Csv { path } => {
                     let full = base_dir.join(path);
-                    Some(crate::csv::read_spheres(&full)?)
+                    // Out of memory is named by the piece's `path`, so it points into the RON.
+                    Some(crate::csv::read_spheres(&full).map_err(|e| match e {
+                        BedError::OutOfMemory { field, what, bytes } => BedError::OutOfMemory {
+                            field: format!("pieces[{i}].kind.Csv.path ({field})"),
+                            what,
+                            bytes,
+                        },
+                        other => other,
+                    })?)
                 }
                 _ => None,
             });
@@ -93,13 +109,20 @@ impl BedSpec {
         Ok(lists)
     }
 
-    /// Checks every piece, the total number of spheres against [`MAX_SPHERES`] (before anything
-    /// is allocated) and every piece's material name.
+    /// Checks every piece, the total number of spheres against [`MAX_SPHERES`] (or
+    /// [`MAX_PLACED_SPHERES`] with a placement; before anything is allocated) and every piece's
+    /// material name.
     fn validate_pieces(&self, lists: &[Option<Vec<SphereSpec>>]) -> Result<()> {
+        let placed = self.placement.is_some();
+        let max = if placed {
+            MAX_PLACED_SPHERES
+        } else {
+            MAX_SPHERES
+        };
         let mut total: u128 = 0;
         for (i, piece) in self.pieces.iter().enumerate() {
             total += validate_piece(piece, lists[i].as_deref(), i)?;
-            if total > MAX_SPHERES as u128 {
+            if total > max as u128 {
                 let field = match &piece.kind {
                     PieceKind::HexLayer { .. } => {
                         format!("pieces[{i}].kind.HexLayer (nx × ny × layers)")
@@ -109,13 +132,18 @@ impl BedSpec {
                 };
                 return Err(BedError::TooMany {
                     field,
-                    what: if i == 0 {
-                        "spheres"
-                    } else {
-                        "spheres (with the pieces before it)"
+                    what: match (i, placed) {
+                        (0, false) => "spheres",
+                        (_, false) => "spheres (with the pieces before it)",
+                        (0, true) => {
+                            "spheres in a bed with a placement (the pocket search needs ~400 bytes a sphere)"
+                        }
+                        (_, true) => {
+                            "spheres with the pieces before it, in a bed with a placement (the pocket search needs ~400 bytes a sphere)"
+                        }
                     },
                     count: total,
-                    max: MAX_SPHERES as u128,
+                    max: max as u128,
                 });
             }
         }
@@ -141,8 +169,10 @@ impl BedSpec {
                 n_fixed += n;
             }
         }
-        let mut fixed = Spheres::try_with_capacity(n_fixed)?;
-        let mut mobile = Spheres::try_with_capacity(n_mobile)?;
+        let mut fixed =
+            Spheres::try_with_capacity(n_fixed, "pieces", "the fixed spheres (34 bytes each)")?;
+        let mut mobile =
+            Spheres::try_with_capacity(n_mobile, "pieces", "the mobile spheres (34 bytes each)")?;
         let mut pieces = Vec::with_capacity(self.pieces.len());
         for (i, piece) in self.pieces.iter().enumerate() {
             let material = materials.intern(&piece.material)?;

@@ -24,7 +24,8 @@ pub fn read_spheres(path: &Path) -> Result<Vec<SphereSpec>> {
     parse_spheres(&text, &file)
 }
 
-/// Parses sphere CSV text; `file` names the source in messages.
+/// Parses sphere CSV text; `file` names the source in messages. Memory for the spheres that
+/// cannot be had is an `OutOfMemory` naming `file:line`.
 pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
     let mut out = Vec::new();
     let mut first = true;
@@ -34,7 +35,10 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+        // The first four fields only, without collecting the line: a hostile line of a billion
+        // commas costs nothing.
+        let mut split = trimmed.split(',').map(str::trim);
+        let fields: [Option<&str>; 4] = std::array::from_fn(|_| split.next());
         let err = |column: usize, message: String| BedError::Csv {
             file: file.to_owned(),
             line: line_no,
@@ -46,16 +50,16 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
             first = false;
             // A header is recognised by its first field alone, so a typo in the first number
             // (`0.0o1`) is reported as that bad number, not as a bad header.
-            if fields[0].eq_ignore_ascii_case(COLUMNS[0]) {
+            if fields[0].is_some_and(|f| f.eq_ignore_ascii_case(COLUMNS[0])) {
                 for (c, want) in COLUMNS.iter().enumerate() {
-                    match fields.get(c) {
+                    match fields[c] {
                         Some(got) if got.eq_ignore_ascii_case(want) => {}
                         got => {
                             return Err(err(
                                 c,
                                 format!(
                                     "header must start with x,y,z,diameter; found {:?}",
-                                    got.unwrap_or(&"")
+                                    got.unwrap_or("")
                                 ),
                             ));
                         }
@@ -66,7 +70,7 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
         }
         let mut v = [0.0; 4];
         for (c, slot) in v.iter_mut().enumerate() {
-            let field = fields.get(c).ok_or_else(|| {
+            let field = fields[c].ok_or_else(|| {
                 err(
                     c,
                     format!("missing: a line needs {} numbers", COLUMNS.len()),
@@ -83,10 +87,15 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
             }
             *slot = x;
         }
-        out.push(SphereSpec {
-            centre: DVec3::new(v[0], v[1], v[2]),
-            diameter: v[3],
-        });
+        crate::error::push(
+            &mut out,
+            SphereSpec {
+                centre: DVec3::new(v[0], v[1], v[2]),
+                diameter: v[3],
+            },
+            || format!("{file}:{line_no}"),
+            "the spheres of a CSV file (32 bytes each)",
+        )?;
     }
     Ok(out)
 }

@@ -155,10 +155,12 @@ pub enum BedError {
         /// The grain diameter (m).
         grain_diameter: f64,
     },
-    /// Memory for the bed could not be reserved (the count was below the caps, but the
+    /// Memory for the bed could not be reserved (the counts were below the caps, but the
     /// machine does not have the memory).
-    #[error("cannot reserve {bytes} bytes for {what}")]
+    #[error("{field}: cannot reserve {bytes} bytes for {what}")]
     OutOfMemory {
+        /// The field whose value asked for the memory (e.g. `pieces`, `placement.grain_diameter`).
+        field: String,
         /// What the memory was for.
         what: &'static str,
         /// How many bytes were asked for.
@@ -252,7 +254,8 @@ pub enum BedError {
         /// Pockets downstream that exist along the flow.
         available: usize,
     },
-    /// A count exceeds what the bed can hold (see [`crate::MAX_SPHERES`]).
+    /// A count exceeds what the bed can hold (see [`crate::MAX_SPHERES`],
+    /// [`crate::MAX_PLACED_SPHERES`]).
     #[error("{field}: {count} {what} exceeds the maximum of {max}")]
     TooMany {
         /// The field that asked for them (e.g. `pieces[0].kind.HexLayer (nx × ny × layers)`).
@@ -282,7 +285,8 @@ impl BedError {
             | BedError::BadVector { field, .. }
             | BedError::Invalid { field, .. }
             | BedError::NoSuchPocket { field, .. }
-            | BedError::TooMany { field, .. } => Some(field),
+            | BedError::TooMany { field, .. }
+            | BedError::OutOfMemory { field, .. } => Some(field),
             BedError::InFile { source, .. } | BedError::At { source, .. } => source.field(),
             _ => None,
         }
@@ -329,6 +333,67 @@ impl BedError {
 
 /// Result alias of this crate.
 pub type Result<T, E = BedError> = std::result::Result<T, E>;
+
+/// Makes room for `additional` more elements in `v`, or says which field asked for more memory
+/// than the machine gives: every buffer whose size comes from the input grows through here (or
+/// is reserved from a count checked first), so a bed too big for the machine is an error and
+/// not an abort.
+pub(crate) fn reserve<T>(
+    v: &mut Vec<T>,
+    additional: usize,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    // A growing vector asks for twice its capacity (or what is needed, if more).
+    let asked = (2 * v.capacity() as u128).max(v.len() as u128 + additional as u128);
+    v.try_reserve(additional)
+        .map_err(|_| out_of_memory(field(), what, asked, size_of::<T>()))
+}
+
+/// [`reserve`] for exactly `additional` more elements (a buffer whose final size is known).
+pub(crate) fn reserve_exact<T>(
+    v: &mut Vec<T>,
+    additional: usize,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    v.try_reserve_exact(additional).map_err(|_| {
+        out_of_memory(
+            field(),
+            what,
+            v.len() as u128 + additional as u128,
+            size_of::<T>(),
+        )
+    })
+}
+
+/// Appends `x` to `v`, growing it through [`reserve`] (amortised doubling, as `push` does).
+pub(crate) fn push<T>(
+    v: &mut Vec<T>,
+    x: T,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    if v.len() == v.capacity() {
+        reserve(v, 1, field, what)?;
+    }
+    v.push(x);
+    Ok(())
+}
+
+/// The error for `count` elements of `size` bytes.
+pub(crate) fn out_of_memory(
+    field: String,
+    what: &'static str,
+    count: u128,
+    size: usize,
+) -> BedError {
+    BedError::OutOfMemory {
+        field,
+        what,
+        bytes: count * size as u128,
+    }
+}
 
 fn out_of_range(field: String, e: check::OutOfRange) -> BedError {
     BedError::OutOfRange {

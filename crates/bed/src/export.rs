@@ -55,17 +55,25 @@ impl Bed {
     /// sphere with point data `diameter` (m), `material` (index) and `role` (0 fixed, 1 mobile,
     /// 2 the placed grain).
     pub fn write_vtp_spheres(&self, mut w: impl Write) -> std::io::Result<()> {
-        let mut points: Vec<(DVec3, f64, i32, i32)> =
-            Vec::with_capacity(self.fixed.len() + self.mobile.len() + 1);
-        for (role, s) in [(ROLE_FIXED, &self.fixed), (ROLE_MOBILE, &self.mobile)] {
-            for ((c, r), m) in s.centres().iter().zip(s.radii()).zip(s.materials()) {
-                points.push((*c, 2.0 * r, i32::from(*m), role));
-            }
-        }
-        if let Some(p) = &self.placement {
-            points.push((p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
-        }
-        let n = points.len();
+        // The points are read from the bed once per data array rather than gathered into a
+        // list first, which would cost 40 bytes a sphere.
+        let grain = self
+            .placement
+            .as_ref()
+            .map(|p| (p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
+        let points = || {
+            [(ROLE_FIXED, &self.fixed), (ROLE_MOBILE, &self.mobile)]
+                .into_iter()
+                .flat_map(|(role, s)| {
+                    s.centres()
+                        .iter()
+                        .zip(s.radii())
+                        .zip(s.materials())
+                        .map(move |((c, r), m)| (*c, 2.0 * r, i32::from(*m), role))
+                })
+                .chain(grain)
+        };
+        let n = self.sphere_count() + usize::from(grain.is_some());
         vtp_open(&mut w, n, n, 0)?;
         writeln!(w, r#"      <PointData Scalars="diameter">"#)?;
         data_array(
@@ -73,31 +81,25 @@ impl Bed {
             "Float64",
             "diameter",
             1,
-            points.iter().map(|p| fmt_f(p.1)),
+            points().map(|p| fmt_f(p.1)),
         )?;
         data_array(
             &mut w,
             "Int32",
             "material",
             1,
-            points.iter().map(|p| p.2.to_string()),
+            points().map(|p| p.2.to_string()),
         )?;
         data_array(
             &mut w,
             "Int32",
             "role",
             1,
-            points.iter().map(|p| p.3.to_string()),
+            points().map(|p| p.3.to_string()),
         )?;
         writeln!(w, "      </PointData>")?;
         writeln!(w, "      <Points>")?;
-        data_array(
-            &mut w,
-            "Float64",
-            "Points",
-            3,
-            points.iter().map(|p| fmt_v(p.0)),
-        )?;
+        data_array(&mut w, "Float64", "Points", 3, points().map(|p| fmt_v(p.0)))?;
         writeln!(w, "      </Points>")?;
         writeln!(w, "      <Verts>")?;
         data_array(
@@ -232,46 +234,49 @@ impl Bed {
 
     /// The bed as an explicit specification: one `Spheres` piece per piece (same material,
     /// mobility and frame, every sphere listed after perturbation and regions), the walls and the
-    /// placement as specified. Building it gives the same bed, bit for bit.
-    pub fn to_spec(&self) -> BedSpec {
-        let pieces = self
-            .pieces
-            .iter()
-            .map(|span| {
-                let s = if span.mobile {
-                    &self.mobile
-                } else {
-                    &self.fixed
-                };
-                let spheres = (span.start..span.end)
-                    .map(|i| SphereSpec {
-                        centre: s.centres()[i],
-                        diameter: 2.0 * s.radii()[i],
-                    })
-                    .collect();
-                PieceSpec {
-                    kind: PieceKind::Spheres {
-                        spheres,
-                        frame_deg: span.frame_deg,
-                    },
-                    material: self.materials[span.material as usize].clone(),
-                    mobile: span.mobile,
-                    perturb: None,
-                    keep: None,
-                    cut: None,
-                }
-            })
-            .collect();
-        BedSpec {
+    /// placement as specified. Building it gives the same bed, bit for bit. It holds 32 bytes a
+    /// sphere: memory the machine cannot give is an `OutOfMemory` error.
+    pub fn to_spec(&self) -> Result<BedSpec> {
+        let mut pieces = Vec::with_capacity(self.pieces.len());
+        for (k, span) in self.pieces.iter().enumerate() {
+            let s = if span.mobile {
+                &self.mobile
+            } else {
+                &self.fixed
+            };
+            let mut spheres = Vec::new();
+            crate::error::reserve_exact(
+                &mut spheres,
+                span.end - span.start,
+                || format!("pieces[{k}]"),
+                "the spheres of the bed written as a list (32 bytes each)",
+            )?;
+            spheres.extend((span.start..span.end).map(|i| SphereSpec {
+                centre: s.centres()[i],
+                diameter: 2.0 * s.radii()[i],
+            }));
+            pieces.push(PieceSpec {
+                kind: PieceKind::Spheres {
+                    spheres,
+                    frame_deg: span.frame_deg,
+                },
+                material: self.materials[span.material as usize].clone(),
+                mobile: span.mobile,
+                perturb: None,
+                keep: None,
+                cut: None,
+            });
+        }
+        Ok(BedSpec {
             pieces,
             walls: self.walls.iter().map(|w| w.spec.clone()).collect(),
             placement: self.placement.as_ref().map(|p| p.spec.clone()),
-        }
+        })
     }
 
-    /// [`Bed::to_spec`] as RON text.
+    /// [`Bed::to_spec`] as RON text (~60 bytes a sphere, reserved fallibly as it is written).
     pub fn to_ron(&self) -> Result<String> {
-        self.to_spec().to_ron()
+        self.to_spec()?.to_ron()
     }
 }
 

@@ -65,7 +65,7 @@ pub mod vtk;
 mod walls;
 
 pub use bed::{Bed, PieceSpan, Spheres, Wall, WallShape};
-pub use build::{MAX_SPHERES, from_ron, load};
+pub use build::{MAX_PLACED_SPHERES, MAX_SPHERES, from_ron, load};
 pub use error::{BedError, Result, SphereId};
 pub use overlap::OVERLAP_TOLERANCE;
 pub use pocket::{

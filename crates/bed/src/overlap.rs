@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
-use crate::grid::Grid;
+use crate::grid::try_grid;
 
 /// Two spheres (or a sphere and a wall) may interpenetrate by this fraction of the sum of radii
 /// (resp. the radius) without being reported: touching spheres of a lattice computed in floating
@@ -24,7 +24,13 @@ pub(crate) fn check_overlaps(bed: &Bed) -> Result<()> {
     let centre = |i: usize| bed.sphere(i).0;
     let radius = |i: usize| bed.sphere(i).1;
     let rmax = bed.max_radius();
-    let grid = Grid::new(n, centre, 2.0 * rmax);
+    let grid = try_grid(
+        n,
+        centre,
+        2.0 * rmax,
+        || "pieces".into(),
+        "the neighbour grid of the overlap check (16 bytes a sphere)",
+    )?;
     let mut worst: Option<(usize, usize, f64, f64, f64)> = None;
     let mut pairs = 0usize;
     for i in 0..n {

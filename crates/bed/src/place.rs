@@ -4,10 +4,15 @@
 use glam::{DVec2, DVec3};
 
 use crate::bed::Bed;
-use crate::error::{BedError, Result};
+use crate::error::{self, BedError, Result};
 use crate::overlap::wall_penetration;
 use crate::pocket::{ChainLink, Downstream, Placement, Pocket, RAY_TOLERANCE};
 use crate::spec::{Flow, PlacementSpec, PocketChoice};
+
+/// The field of a placement's grain diameter, named by errors of the pocket search.
+const GRAIN: &str = "placement.grain_diameter";
+/// The field of a placement's chosen supports.
+const SUPPORTS: &str = "placement.pocket.Supports";
 
 impl Bed {
     /// Places a grain as `spec` says: finds the pockets, chooses one, resolves the flow, and
@@ -21,11 +26,11 @@ impl Bed {
     /// [`Bed::pockets`] for a placement; when there are none and the placement names three
     /// supports, the error says why those three do not hold the grain.
     pub(crate) fn pockets_for(&self, spec: &PlacementSpec) -> Result<Vec<Pocket>> {
-        match self.pockets(spec.grain_diameter) {
+        match self.pockets_named(spec.grain_diameter, GRAIN) {
             Err(e @ BedError::NoPocket { .. }) => match spec.pocket {
                 PocketChoice::Supports(mut s) => {
                     s.sort_unstable();
-                    self.rest_position(s, spec.grain_diameter)?;
+                    self.rest_position_named(s, spec.grain_diameter, GRAIN, SUPPORTS)?;
                     Err(e)
                 }
                 _ => Err(e),
@@ -52,7 +57,7 @@ impl Bed {
                 let order = self.central_order(pockets, spec)?;
                 let mut first_err = None;
                 let mut found = None;
-                for i in order {
+                for (_, i) in order {
                     match resolve_flow(pockets, i, spec.flow) {
                         Ok(f) => {
                             found = Some((i, f));
@@ -95,7 +100,7 @@ impl Bed {
                 grain_diameter: spec.grain_diameter,
             });
         }
-        let mut chain = chain(pockets, index, p, u, t_exit, scale);
+        let mut chain = chain(pockets, index, p, u, t_exit, scale)?;
         if let Some((k, (wall, depth))) = chain
             .iter()
             .enumerate()
@@ -131,23 +136,31 @@ impl Bed {
     }
 
     /// Pockets of the requested orientation by horizontal distance of their resting centre to
-    /// the centre of the box around all resting centres, nearest first (ties: lower index).
-    /// Never empty on success.
-    fn central_order(&self, pockets: &[Pocket], spec: &PlacementSpec) -> Result<Vec<usize>> {
+    /// the centre of the box around all resting centres, nearest first (ties: lower index), as
+    /// (squared distance, index). Never empty on success.
+    fn central_order(&self, pockets: &[Pocket], spec: &PlacementSpec) -> Result<Vec<(f64, usize)>> {
         let (lo, hi) = pockets.iter().fold(
             (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
             |(lo, hi), q| (lo.min(q.rest.truncate()), hi.max(q.rest.truncate())),
         );
         let centre = 0.5 * lo + 0.5 * hi;
-        let mut order: Vec<(f64, usize)> = (0..pockets.len())
-            .filter(|&i| spec.orientation.is_none_or(|o| pockets[i].orientation == o))
-            .map(|i| ((pockets[i].rest.truncate() - centre).length_squared(), i))
-            .collect();
+        let mut order: Vec<(f64, usize)> = Vec::new();
+        error::reserve_exact(
+            &mut order,
+            pockets.len(),
+            || "placement.pocket".into(),
+            "the pockets in order of distance from the centre",
+        )?;
+        order.extend(
+            (0..pockets.len())
+                .filter(|&i| spec.orientation.is_none_or(|o| pockets[i].orientation == o))
+                .map(|i| ((pockets[i].rest.truncate() - centre).length_squared(), i)),
+        );
         if order.is_empty() {
             return Err(self.no_orientation(spec));
         }
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        Ok(order.into_iter().map(|(_, i)| i).collect())
+        Ok(order)
     }
 
     fn no_orientation(&self, spec: &PlacementSpec) -> BedError {
@@ -194,7 +207,7 @@ impl Bed {
                 ),
             }),
             PocketChoice::Nearest(p) => nearest(p.truncate()),
-            PocketChoice::Central => Ok(self.central_order(pockets, spec)?[0]),
+            PocketChoice::Central => Ok(self.central_order(pockets, spec)?[0].1),
             PocketChoice::Supports(s) => {
                 let mut sorted = s;
                 sorted.sort_unstable();
@@ -202,17 +215,10 @@ impl Bed {
                     return Ok(i);
                 }
                 // Not a pocket: say why, with the same checks the enumeration made.
-                self.rest_position(sorted, d)
-                    .map_err(|e| match e {
-                        BedError::NoSuchPocket { message, .. } => BedError::NoSuchPocket {
-                            field: "placement.pocket.Supports".into(),
-                            message,
-                        },
-                        other => other,
-                    })
+                self.rest_position_named(sorted, d, GRAIN, SUPPORTS)
                     .and_then(|_| {
                         Err(BedError::NoSuchPocket {
-                            field: "placement.pocket.Supports".into(),
+                            field: SUPPORTS.into(),
                             message: format!(
                                 "fixed spheres {sorted:?} are not mutual neighbours for a grain of diameter {d:?} m"
                             ),
@@ -232,8 +238,10 @@ fn chain(
     u: DVec2,
     t_exit: f64,
     scale: f64,
-) -> Vec<ChainLink> {
+) -> Result<Vec<ChainLink>> {
     let eps = RAY_TOLERANCE * scale;
+    // As many as the pockets the ray crosses: up to all of them on a long bed.
+    let field = || "placement.flow".to_owned();
     // The parameter interval of the ray inside each pocket's triangle (seen from above).
     let mut spans: Vec<(f64, f64, usize)> = Vec::new();
     for (q, pocket) in pockets.iter().enumerate() {
@@ -261,7 +269,12 @@ fn chain(
             }
         }
         if hi - lo > eps && hi > t_exit + eps {
-            spans.push((lo, hi, q));
+            error::push(
+                &mut spans,
+                (lo, hi, q),
+                field,
+                "the pockets along the flow (24 bytes each)",
+            )?;
         }
     }
     let mut links = Vec::new();
@@ -274,17 +287,22 @@ fn chain(
         match next {
             Some(&(_, hi, q)) => {
                 let rest = pockets[q].rest;
-                links.push(ChainLink {
-                    pocket: q,
-                    rest,
-                    distance: (rest.truncate() - p).dot(u),
-                });
+                error::push(
+                    &mut links,
+                    ChainLink {
+                        pocket: q,
+                        rest,
+                        distance: (rest.truncate() - p).dot(u),
+                    },
+                    field,
+                    "the chain of pockets downstream (40 bytes each)",
+                )?;
                 at = hi;
             }
             None => break,
         }
     }
-    links
+    Ok(links)
 }
 
 /// The flow resolved on one pocket: direction, downstream side, where the ray leaves the

@@ -6,7 +6,7 @@ use glam::{DVec2, DVec3};
 
 use crate::bed::Bed;
 use crate::error::{self, BedError, Result, SphereId};
-use crate::grid::Grid;
+use crate::grid::{Grid, try_grid};
 use crate::overlap::OVERLAP_TOLERANCE;
 use crate::pocket::{INSIDE_TOLERANCE, Orientation, Pocket, SAME_REST_TOLERANCE};
 
@@ -14,13 +14,16 @@ use crate::pocket::{INSIDE_TOLERANCE, Orientation, Pocket, SAME_REST_TOLERANCE};
 /// The resting centres are binned in a [`Grid`] and only neighbouring cells are compared, so
 /// this is linear in the number of pockets (an x-sorted sweep was quadratic on aligned layers,
 /// where ~2·ny resting centres share each x).
-fn dedupe(pockets: &mut Vec<Pocket>, tol: f64) {
+fn dedupe(pockets: &mut Vec<Pocket>, tol: f64, field: &str) -> Result<()> {
     let n = pockets.len();
     if n < 2 {
-        return;
+        return Ok(());
     }
-    let grid = Grid::new(n, |i| pockets[i].rest, tol);
-    let mut drop = vec![false; n];
+    let what = "the grid of resting centres that finds pockets listed twice";
+    let grid = try_grid(n, |i| pockets[i].rest, tol, || field.into(), what)?;
+    let mut drop = Vec::new();
+    error::reserve_exact(&mut drop, n, || field.into(), what)?;
+    drop.resize(n, false);
     for i in 0..n {
         let pi = pockets[i].rest;
         grid.query(pi, tol, |j| {
@@ -34,6 +37,7 @@ fn dedupe(pockets: &mut Vec<Pocket>, tol: f64) {
         k += 1;
         !drop[k - 1]
     });
+    Ok(())
 }
 
 /// Why a triple is not a pocket (counted for the `NoPocket` report).
@@ -175,20 +179,23 @@ struct Surface<'a> {
 }
 
 impl<'a> Surface<'a> {
-    fn new(bed: &'a Bed, grain_diameter: f64) -> Surface<'a> {
+    /// The grid of every sphere for a grain of diameter `grain_diameter` (the field `field`).
+    fn new(bed: &'a Bed, grain_diameter: f64, field: &str) -> Result<Surface<'a>> {
         let rmax = bed.max_radius();
-        let grid = Grid::new(
+        let grid = try_grid(
             bed.sphere_count(),
             |i| bed.sphere(i).0,
             2.0 * rmax + grain_diameter,
-        );
-        Surface {
+            || field.into(),
+            "the neighbour grid of the pocket search (16 bytes a sphere)",
+        )?;
+        Ok(Surface {
             bed,
             nf: bed.fixed.len(),
             grid,
             rmax,
             r1: 0.5 * grain_diameter,
-        }
+        })
     }
 
     fn centre(&self, i: usize) -> DVec3 {
@@ -199,27 +206,43 @@ impl<'a> Surface<'a> {
         self.bed.sphere(i).1
     }
 
-    /// Fixed neighbours j > i closer than rᵢ + rⱼ + D, ascending (CSR).
-    fn neighbours(&self) -> (Vec<usize>, Vec<u32>) {
+    /// Fixed neighbours j > i closer than rᵢ + rⱼ + D, ascending (CSR). Their number grows
+    /// with the grain (≈ 1.8 (D/d + 1)² a sphere of a layer), so the list grows fallibly.
+    fn neighbours(&self, field: &str) -> Result<(Vec<usize>, Vec<u32>)> {
+        let what = "the neighbour lists of the pocket search";
         let d = 2.0 * self.r1;
-        let mut offsets = Vec::with_capacity(self.nf + 1);
+        let mut offsets = Vec::new();
+        error::reserve_exact(&mut offsets, self.nf + 1, || field.into(), what)?;
         let mut adj: Vec<u32> = Vec::new();
         offsets.push(0);
         for i in 0..self.nf {
             let (ci, ri) = (self.centre(i), self.radius(i));
             let from = adj.len();
+            let mut full = false;
             self.grid.query(ci, ri + self.rmax + d, |j| {
                 if j > i && j < self.nf {
                     let reach = ri + self.radius(j) + d;
                     if ci.distance_squared(self.centre(j)) < reach * reach {
-                        adj.push(j as u32);
+                        // Reserve ahead, and stop adding once a reservation has failed.
+                        full = full || (adj.len() == adj.capacity() && adj.try_reserve(1).is_err());
+                        if !full {
+                            adj.push(j as u32);
+                        }
                     }
                 }
             });
+            if full {
+                return Err(error::out_of_memory(
+                    field.into(),
+                    what,
+                    2 * adj.capacity() as u128,
+                    size_of::<u32>(),
+                ));
+            }
             adj[from..].sort_unstable();
             offsets.push(adj.len());
         }
-        (offsets, adj)
+        Ok((offsets, adj))
     }
 
     /// The resting centre on three fixed spheres and the pocket's representative supports, or
@@ -322,12 +345,18 @@ impl Bed {
     /// support indices. Errors: a bad diameter, no fixed sphere, or no pocket at all (with a
     /// count of why the candidate triples failed).
     pub fn pockets(&self, grain_diameter: f64) -> Result<Vec<Pocket>> {
-        error::positive(|| "grain_diameter".into(), grain_diameter)?;
+        self.pockets_named(grain_diameter, "grain_diameter")
+    }
+
+    /// [`Bed::pockets`], naming the grain diameter `field` in errors (`placement.grain_diameter`
+    /// when a placement asks).
+    pub(crate) fn pockets_named(&self, grain_diameter: f64, field: &str) -> Result<Vec<Pocket>> {
+        error::positive(|| field.into(), grain_diameter)?;
         if self.fixed.is_empty() {
             return Err(BedError::Empty);
         }
-        let surface = Surface::new(self, grain_diameter);
-        let (offsets, adj) = surface.neighbours();
+        let surface = Surface::new(self, grain_diameter, field)?;
+        let (offsets, adj) = surface.neighbours(field)?;
         let nbrs = |i: usize| &adj[offsets[i]..offsets[i + 1]];
         let mut pockets = Vec::new();
         let (mut candidates, mut falls, mut off, mut blocked) = (0, 0, 0, 0);
@@ -342,13 +371,18 @@ impl Bed {
                     candidates += 1;
                     let s = [i, j as usize, k as usize];
                     match surface.rest(s) {
-                        Ok((rest, s)) => pockets.push(Pocket {
-                            supports: s,
-                            centres: s.map(|q| surface.centre(q)),
-                            radii: s.map(|q| surface.radius(q)),
-                            rest,
-                            orientation: surface.orientation(s),
-                        }),
+                        Ok((rest, s)) => error::push(
+                            &mut pockets,
+                            Pocket {
+                                supports: s,
+                                centres: s.map(|q| surface.centre(q)),
+                                radii: s.map(|q| surface.radius(q)),
+                                rest,
+                                orientation: surface.orientation(s),
+                            },
+                            || field.into(),
+                            "the pockets of the bed (152 bytes each, ~2 a sphere of a layer)",
+                        )?,
                         Err(Reject::FallsThrough) => falls += 1,
                         Err(Reject::NotOnAllThree(_)) | Err(Reject::Degenerate) => off += 1,
                         Err(Reject::Blocked(..)) => blocked += 1,
@@ -356,7 +390,7 @@ impl Bed {
                 }
             }
         }
-        dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter);
+        dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter, field)?;
         // A pocket on more than three supports reports its best triple, which need not be the
         // triple that found it: restore the order by supports.
         pockets.sort_by_key(|p| p.supports);
@@ -376,18 +410,31 @@ impl Bed {
     /// (indices into [`Bed::fixed`]), tangent to all three; or why it does not rest there
     /// (falls through, not on all three, blocked by another sphere, collinear supports).
     pub fn rest_position(&self, supports: [usize; 3], grain_diameter: f64) -> Result<DVec3> {
-        error::positive(|| "grain_diameter".into(), grain_diameter)?;
+        self.rest_position_named(supports, grain_diameter, "grain_diameter", "supports")
+    }
+
+    /// [`Bed::rest_position`], naming the grain diameter `field` and the supports
+    /// `supports_field` in errors (a placement's `placement.grain_diameter` and
+    /// `placement.pocket.Supports`).
+    pub(crate) fn rest_position_named(
+        &self,
+        supports: [usize; 3],
+        grain_diameter: f64,
+        field: &str,
+        supports_field: &str,
+    ) -> Result<DVec3> {
+        error::positive(|| field.into(), grain_diameter)?;
         let n = self.fixed.len();
         if let Some(bad) = supports.iter().find(|&&i| i >= n) {
             return Err(BedError::NoSuchPocket {
-                field: "supports".into(),
+                field: supports_field.into(),
                 message: format!("fixed sphere {bad} does not exist: the bed has {n}"),
             });
         }
         if supports[0] == supports[1] || supports[1] == supports[2] || supports[0] == supports[2] {
             return Err(BedError::Degenerate { supports });
         }
-        let surface = Surface::new(self, grain_diameter);
+        let surface = Surface::new(self, grain_diameter, field)?;
         surface.rest(supports).map(|(p, _)| p).map_err(|r| match r {
             Reject::FallsThrough => BedError::FallsThrough {
                 supports,
@@ -449,7 +496,7 @@ mod tests {
             .filter(|&j| (0..j).all(|i| rests[i].distance(rests[j]) > tol))
             .map(|j| rests[j])
             .collect();
-        dedupe(&mut pockets, tol);
+        dedupe(&mut pockets, tol, "test").unwrap();
         let got: Vec<DVec3> = pockets.iter().map(|p| p.rest).collect();
         assert_eq!(got, keep);
         assert!(got.len() < n);

@@ -83,6 +83,7 @@ pub enum PieceKind {
     /// An explicit list of spheres.
     Spheres {
         /// The spheres, in order.
+        #[serde(deserialize_with = "fallible_list")]
         spheres: Vec<SphereSpec>,
         /// Rotation about +z of the frame in which pocket orientations on these spheres are
         /// stated (degrees, default 0); [`crate::Bed::to_spec`] writes a layer's `angle_deg` here.
@@ -271,8 +272,10 @@ pub enum WallSpec {
     /// A triangle mesh in the bed frame.
     TriMesh {
         /// Vertices (m).
+        #[serde(deserialize_with = "fallible_list")]
         vertices: Vec<DVec3>,
         /// Triangles as vertex indices (non-empty; each index < number of vertices).
+        #[serde(deserialize_with = "fallible_list")]
         triangles: Vec<[u32; 3]>,
         /// Material name (default `"wall"`).
         #[serde(
@@ -359,6 +362,42 @@ impl Default for Flow {
     }
 }
 
+/// Reads a list that may be long (spheres, mesh vertices and triangles) growing it by
+/// `try_reserve`, so that a file listing more than the machine can hold is a syntax error at
+/// that element rather than an abort (serde's own `Vec` grows by `push`).
+fn fallible_list<'de, D, T>(d: D) -> std::result::Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    struct List<T>(std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for List<T> {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            // serde's wording for a `Vec`, so messages are as before.
+            f.write_str("a sequence")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(
+            self,
+            mut seq: A,
+        ) -> std::result::Result<Vec<T>, A::Error> {
+            let mut v: Vec<T> = Vec::new();
+            while let Some(x) = seq.next_element()? {
+                if v.len() == v.capacity() && v.try_reserve(1).is_err() {
+                    return Err(serde::de::Error::custom(format!(
+                        "cannot reserve {} bytes for a list of more than {} elements: the machine does not have the memory",
+                        (2 * v.capacity() as u128) * size_of::<T>() as u128,
+                        v.len()
+                    )));
+                }
+                v.push(x);
+            }
+            Ok(v)
+        }
+    }
+    d.deserialize_seq(List(std::marker::PhantomData))
+}
+
 fn default_material() -> String {
     "bed".to_owned()
 }
@@ -420,15 +459,45 @@ impl BedSpec {
     }
 
     /// Writes the specification as pretty RON; [`BedSpec::from_ron`] reads it back equal,
-    /// bit for bit in every number.
+    /// bit for bit in every number. The text grows fallibly: memory the machine cannot give is
+    /// an `OutOfMemory` error (a written bed of 10⁸ spheres is ~6 GB of text).
     pub fn to_ron(&self) -> Result<String> {
         let config = ron::ser::PrettyConfig::new()
             .depth_limit(6)
             .struct_names(false);
-        ron::ser::to_string_pretty(self, config).map_err(|e| BedError::Invalid {
-            field: "(bed specification)".into(),
-            message: format!("cannot be written as RON: {e}"),
-        })
+        let mut out = FallibleString::default();
+        match ron::ser::to_writer_pretty(&mut out, self, config) {
+            Ok(()) => Ok(out.text),
+            Err(_) if out.failed => Err(crate::error::out_of_memory(
+                "(bed specification)".into(),
+                "the specification written as RON text",
+                2 * out.text.capacity() as u128,
+                1,
+            )),
+            Err(e) => Err(BedError::Invalid {
+                field: "(bed specification)".into(),
+                message: format!("cannot be written as RON: {e}"),
+            }),
+        }
+    }
+}
+
+/// A `String` that grows by `try_reserve`: a failed reservation ends the writing with
+/// `fmt::Error` (and `failed` set) instead of aborting.
+#[derive(Default)]
+struct FallibleString {
+    text: String,
+    failed: bool,
+}
+
+impl std::fmt::Write for FallibleString {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        if self.text.try_reserve(s.len()).is_err() {
+            self.failed = true;
+            return Err(std::fmt::Error);
+        }
+        self.text.push_str(s);
+        Ok(())
     }
 }
 

@@ -14,8 +14,7 @@ pub(crate) fn validate_piece(
     i: usize,
 ) -> Result<u128> {
     let f = |name: &str| format!("pieces[{i}].{name}");
-    let mut nominal: Vec<f64> = Vec::new();
-    match &piece.kind {
+    let nominal = match &piece.kind {
         PieceKind::HexLayer {
             nx,
             ny,
@@ -50,7 +49,7 @@ pub(crate) fn validate_piece(
                     ),
                 });
             }
-            nominal.push(d);
+            Nominal::One(d)
         }
         PieceKind::Spheres { .. } | PieceKind::Csv { .. } => {
             let spheres: &[SphereSpec] = match (&piece.kind, list) {
@@ -69,11 +68,11 @@ pub(crate) fn validate_piece(
                 error::finite_vec(|| f(&format!("{kind}[{k}].centre")), s.centre)?;
                 error::positive(|| f(&format!("{kind}[{k}].diameter")), s.diameter)?;
             }
-            nominal.extend(spheres.iter().map(|s| s.diameter));
+            Nominal::List(spheres)
         }
-    }
+    };
     if let Some(p) = &piece.perturb {
-        validate_perturbation(p, &nominal, i)?;
+        validate_perturbation(p, nominal, i)?;
     }
     if let Some(r) = &piece.keep {
         r.validate(&f("keep"))?;
@@ -84,7 +83,28 @@ pub(crate) fn validate_piece(
     Ok(count(piece, list))
 }
 
-fn validate_perturbation(p: &Perturbation, nominal: &[f64], i: usize) -> Result<()> {
+/// The nominal diameters of a piece, read where they are written (a list is not copied: it may
+/// hold millions of spheres).
+#[derive(Clone, Copy)]
+enum Nominal<'a> {
+    /// One diameter for every sphere (a hexagonal layer).
+    One(f64),
+    /// A list of spheres.
+    List(&'a [SphereSpec]),
+}
+
+impl Nominal<'_> {
+    /// The first nominal diameter outside `[min, max]`, in sphere order.
+    fn outside(self, min: f64, max: f64) -> Option<f64> {
+        let out = |d: &f64| !(min..=max).contains(d);
+        match self {
+            Nominal::One(d) => Some(d).filter(out),
+            Nominal::List(l) => l.iter().map(|s| s.diameter).find(out),
+        }
+    }
+}
+
+fn validate_perturbation(p: &Perturbation, nominal: Nominal<'_>, i: usize) -> Result<()> {
     let f = |name: &str| format!("pieces[{i}].perturb.{name}");
     if let Some(dist) = &p.diameter {
         let (name, min, max, needs_nominal) = match dist {
@@ -107,7 +127,7 @@ fn validate_perturbation(p: &Perturbation, nominal: &[f64], i: usize) -> Result<
             });
         }
         if needs_nominal {
-            if let Some(d) = nominal.iter().find(|d| !(min..=max).contains(*d)) {
+            if let Some(d) = nominal.outside(min, max) {
                 return Err(BedError::Invalid {
                     field: f(&format!("diameter.{name}")),
                     message: format!(

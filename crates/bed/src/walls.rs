@@ -112,7 +112,16 @@ fn trimesh(
             });
         }
     }
-    TriMesh::new(vertices.to_vec(), triangles.to_vec()).map_err(|e| BedError::Invalid {
+    // parry3d takes the lists by value: copy them fallibly (the index parry3d builds over
+    // them is its own allocation).
+    let what = "a copy of the mesh for parry3d";
+    let mut v = Vec::new();
+    error::reserve_exact(&mut v, vertices.len(), || f("TriMesh.vertices"), what)?;
+    v.extend_from_slice(vertices);
+    let mut t = Vec::new();
+    error::reserve_exact(&mut t, triangles.len(), || f("TriMesh.triangles"), what)?;
+    t.extend_from_slice(triangles);
+    TriMesh::new(v, t).map_err(|e| BedError::Invalid {
         field: f("TriMesh"),
         message: format!("{e:?}"),
     })
