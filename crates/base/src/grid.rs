@@ -253,6 +253,30 @@ impl Grid {
         }
     }
 
+    /// How many points [`Grid::query`] with the same arguments would visit, counted from the
+    /// cell starts without visiting them (one subtraction a row of cells): the work of a search
+    /// can be known, and refused, before it is done.
+    #[inline]
+    pub fn query_count(&self, p: DVec3, reach: f64) -> usize {
+        let a = ((p - reach - self.lo) / self.cell).floor();
+        let b = ((p + reach - self.lo) / self.cell).floor();
+        let (Some(x), Some(y), Some(z)) = (
+            self.span(a.x, b.x, 0),
+            self.span(a.y, b.y, 1),
+            self.span(a.z, b.z, 2),
+        ) else {
+            return 0;
+        };
+        let mut count = 0;
+        for k in z.0..=z.1 {
+            for j in y.0..=y.1 {
+                let row = (k * self.dims[1] + j) * self.dims[0];
+                count += (self.start[row + x.1 + 1] - self.start[row + x.0]) as usize;
+            }
+        }
+        count
+    }
+
     /// Heap bytes held by the grid.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.items.capacity() + self.cell_of.capacity())
@@ -366,5 +390,18 @@ mod tests {
         let mut visited = 0;
         g.query(DVec3::new(0.5, 0.5, 10.0), 0.1, |_| visited += 1);
         assert_eq!(visited, 0);
+        assert_eq!(g.query_count(DVec3::new(0.5, 0.5, 10.0), 0.1), 0);
+        // `query_count` is the number of points `query` visits, for any query.
+        for _ in 0..200 {
+            let p = DVec3::new(
+                1.6 * rng.uniform() - 0.3,
+                1.6 * rng.uniform() - 0.3,
+                0.8 * rng.uniform() - 0.3,
+            );
+            let reach = 0.5 * rng.uniform();
+            let mut visited = 0;
+            g.query(p, reach, |_| visited += 1);
+            assert_eq!(g.query_count(p, reach), visited);
+        }
     }
 }

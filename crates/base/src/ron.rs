@@ -184,129 +184,195 @@ impl<'a> Scanner<'a> {
     }
 }
 
+/// What a scan does with each value's path and position.
+trait Record {
+    /// One value at `path` (and, recorded separately, its alias), at `at`.
+    fn record(&mut self, path: &str, at: Spot);
+}
+
+impl Record for FieldMap {
+    fn record(&mut self, path: &str, at: Spot) {
+        // The first value recorded at a path is kept (a later duplicate does not move it).
+        self.positions.entry(path.to_owned()).or_insert(at);
+    }
+}
+
+/// Records a value at `path` and at its alias without newtype-variant segments (the alias
+/// first, as [`FieldMap`] always has).
+fn record_both(r: &mut impl Record, path: &str, at: Spot) {
+    if let Some(a) = alias(path) {
+        r.record(&a, at);
+    }
+    r.record(path, at);
+}
+
+fn join(path: &str, segment: &str) -> String {
+    if path.is_empty() {
+        segment.to_owned()
+    } else {
+        format!("{path}.{segment}")
+    }
+}
+
+/// Scans one value at `path`, recording it and everything inside it.
+fn value(r: &mut impl Record, s: &mut Scanner<'_>, path: String, depth: usize) {
+    if depth > 200 {
+        return;
+    }
+    s.skip();
+    let (line, col, start) = (s.line, s.col, s.i);
+    let mut inner = None;
+    match s.peek() {
+        Some('(') => {
+            s.bump();
+            contents(r, s, &path, ')', depth);
+        }
+        Some('[') => {
+            s.bump();
+            contents(r, s, &path, ']', depth);
+        }
+        Some('"') | Some('\'') => s.string(),
+        Some(c) if c.is_alphabetic() || c == '_' => {
+            let name = s.ident().unwrap_or_default();
+            s.skip();
+            if s.peek() == Some('(') {
+                s.bump();
+                if name == "Some" {
+                    // `Some(x)` is transparent: x sits at the same path.
+                    value(r, s, path.clone(), depth + 1);
+                    s.skip();
+                    if s.peek() == Some(')') {
+                        s.bump();
+                    }
+                } else {
+                    // A variant name is a path segment.
+                    let variant = join(&path, &name);
+                    contents(r, s, &variant, ')', depth);
+                    inner = Some(variant);
+                }
+            }
+        }
+        Some(_) => {
+            // A number or other scalar: up to the next delimiter.
+            while let Some(c) = s.peek() {
+                if matches!(c, ',' | ')' | ']' | '}') || c.is_whitespace() {
+                    break;
+                }
+                s.bump();
+            }
+        }
+        None => {}
+    }
+    let at = Spot {
+        line,
+        col,
+        start,
+        end: s.i,
+    };
+    record_both(r, &path, at);
+    if let Some(variant) = inner {
+        record_both(r, &variant, at);
+    }
+}
+
+/// The items of a struct, tuple or list up to `close`: `name: value` items extend the path by
+/// the name; positional items by `[index]`.
+fn contents(r: &mut impl Record, s: &mut Scanner<'_>, path: &str, close: char, depth: usize) {
+    let mut index = 0;
+    loop {
+        s.skip();
+        match s.peek() {
+            None => return,
+            Some(c) if c == close => {
+                s.bump();
+                return;
+            }
+            Some(',') => {
+                s.bump();
+                index += 1;
+                continue;
+            }
+            _ => {}
+        }
+        // A field `name: value`, or a positional value.
+        let save = (s.i, s.line, s.col);
+        let field = s.ident();
+        s.skip();
+        if let (Some(name), Some(':')) = (field.clone(), s.peek()) {
+            s.bump();
+            value(r, s, join(path, &name), depth + 1);
+        } else {
+            (s.i, s.line, s.col) = save;
+            value(r, s, format!("{path}[{index}]"), depth + 1);
+        }
+        let before = s.i;
+        s.skip();
+        if s.i == before && !matches!(s.peek(), Some(',') | None) && s.peek() != Some(close) {
+            // Unexpected character: step over it so the scan always ends.
+            s.bump();
+        }
+    }
+}
+
+/// Scans a whole text into `r`.
+fn scan(r: &mut impl Record, text: &str) {
+    let mut s = Scanner::new(text);
+    s.skip();
+    value(r, &mut s, String::new(), 0);
+}
+
+/// The paths [`FieldMap::spot`] may consult for `path`: `path` and each enclosing path,
+/// innermost first.
+fn levels(path: &str) -> Vec<String> {
+    let mut out = vec![path.to_owned()];
+    let mut p = path.to_owned();
+    while let Some(cut) = p.rfind(['.', '[']) {
+        p.truncate(cut);
+        out.push(p.clone());
+    }
+    out
+}
+
+/// A [`FieldMap`] of only the paths that locating one path can consult (each level, exactly or
+/// as a suffix): the same answer as the whole map's, in memory that does not grow with the
+/// text.
+struct Only<'a> {
+    levels: &'a [String],
+    suffixes: Vec<String>,
+    map: FieldMap,
+}
+
+impl Record for Only<'_> {
+    fn record(&mut self, path: &str, at: Spot) {
+        if self.levels.iter().any(|l| l == path)
+            || self.suffixes.iter().any(|s| path.ends_with(s.as_str()))
+        {
+            self.map.record(path, at);
+        }
+    }
+}
+
 impl FieldMap {
     /// Scans a RON text. Malformed text yields a partial map (the caller already has a parse
     /// error with its own position in that case).
     pub fn new(text: &str) -> Self {
         let mut map = Self::default();
-        let mut s = Scanner::new(text);
-        s.skip();
-        map.value(&mut s, String::new(), 0);
+        scan(&mut map, text);
         map
     }
 
-    fn record(&mut self, path: &str, at: Spot) {
-        if let Some(a) = alias(path) {
-            self.positions.entry(a).or_insert(at);
-        }
-        self.positions.entry(path.to_owned()).or_insert(at);
-    }
-
-    fn join(path: &str, segment: &str) -> String {
-        if path.is_empty() {
-            segment.to_owned()
-        } else {
-            format!("{path}.{segment}")
-        }
-    }
-
-    fn value(&mut self, s: &mut Scanner<'_>, path: String, depth: usize) {
-        if depth > 200 {
-            return;
-        }
-        s.skip();
-        let (line, col, start) = (s.line, s.col, s.i);
-        let mut inner = None;
-        match s.peek() {
-            Some('(') => {
-                s.bump();
-                self.contents(s, &path, ')', depth);
-            }
-            Some('[') => {
-                s.bump();
-                self.contents(s, &path, ']', depth);
-            }
-            Some('"') | Some('\'') => s.string(),
-            Some(c) if c.is_alphabetic() || c == '_' => {
-                let name = s.ident().unwrap_or_default();
-                s.skip();
-                if s.peek() == Some('(') {
-                    s.bump();
-                    if name == "Some" {
-                        // `Some(x)` is transparent: x sits at the same path.
-                        self.value(s, path.clone(), depth + 1);
-                        s.skip();
-                        if s.peek() == Some(')') {
-                            s.bump();
-                        }
-                    } else {
-                        // A variant name is a path segment.
-                        let variant = Self::join(&path, &name);
-                        self.contents(s, &variant, ')', depth);
-                        inner = Some(variant);
-                    }
-                }
-            }
-            Some(_) => {
-                // A number or other scalar: up to the next delimiter.
-                while let Some(c) = s.peek() {
-                    if matches!(c, ',' | ')' | ']' | '}') || c.is_whitespace() {
-                        break;
-                    }
-                    s.bump();
-                }
-            }
-            None => {}
-        }
-        let at = Spot {
-            line,
-            col,
-            start,
-            end: s.i,
+    /// `FieldMap::new(text).locate(path)`, without holding the whole map: a text of millions of
+    /// values (a long sphere list) would need a map entry, ~100 bytes, for each.
+    pub fn locate_in(text: &str, path: &str) -> Option<(usize, usize)> {
+        let levels = levels(path);
+        let suffixes = levels.iter().map(|l| format!(".{l}")).collect();
+        let mut only = Only {
+            levels: &levels,
+            suffixes,
+            map: FieldMap::default(),
         };
-        self.record(&path, at);
-        if let Some(variant) = inner {
-            self.record(&variant, at);
-        }
-    }
-
-    /// The items of a struct, tuple or list up to `close`: `name: value` items extend the path
-    /// by the name; positional items by `[index]`.
-    fn contents(&mut self, s: &mut Scanner<'_>, path: &str, close: char, depth: usize) {
-        let mut index = 0;
-        loop {
-            s.skip();
-            match s.peek() {
-                None => return,
-                Some(c) if c == close => {
-                    s.bump();
-                    return;
-                }
-                Some(',') => {
-                    s.bump();
-                    index += 1;
-                    continue;
-                }
-                _ => {}
-            }
-            // A field `name: value`, or a positional value.
-            let save = (s.i, s.line, s.col);
-            let field = s.ident();
-            s.skip();
-            if let (Some(name), Some(':')) = (field.clone(), s.peek()) {
-                s.bump();
-                self.value(s, Self::join(path, &name), depth + 1);
-            } else {
-                (s.i, s.line, s.col) = save;
-                self.value(s, format!("{path}[{index}]"), depth + 1);
-            }
-            let before = s.i;
-            s.skip();
-            if s.i == before && !matches!(s.peek(), Some(',') | None) && s.peek() != Some(close) {
-                // Unexpected character: step over it so the scan always ends.
-                s.bump();
-            }
-        }
+        scan(&mut only, text);
+        only.map.locate(path)
     }
 
     /// Line and column (1-based) of the value at `path`, or of its closest enclosing value that is
@@ -323,10 +389,11 @@ impl FieldMap {
             }
             // A path relative to a piece: match it as a suffix of a recorded one (the shortest,
             // then the first in the text, so the answer does not depend on the map's order).
+            let suffix = format!(".{p}");
             if let Some((_, &at)) = self
                 .positions
                 .iter()
-                .filter(|(k, _)| k.ends_with(&format!(".{p}")))
+                .filter(|(k, _)| k.ends_with(&suffix))
                 .min_by_key(|(k, at)| (k.len(), at.start))
             {
                 return Some(at);
@@ -409,6 +476,31 @@ mod tests {
         // A field left at its default points at the enclosing value.
         assert_eq!(map.locate("pieces[0].kind.HexLayer.gap"), Some((5, 19)));
         assert_eq!(map.locate("nowhere"), None);
+    }
+
+    /// `locate_in` gives what the whole map gives, for every path the map holds, their
+    /// enclosing paths, relative paths (suffixes) and paths not written.
+    #[test]
+    fn locating_one_path_matches_the_whole_map() {
+        for text in [TEXT, SCENARIO] {
+            let map = FieldMap::new(text);
+            let mut paths: Vec<String> = map.positions.keys().cloned().collect();
+            paths.sort();
+            for extra in [
+                "pieces[0].kind.HexLayer.gap",
+                "pieces[1].kind.Spheres.spheres[3].centre",
+                "grain_diameter",
+                "tolerance",
+                "name",
+                "nowhere",
+                "placement.grain_diameter (why)",
+            ] {
+                paths.push(extra.to_owned());
+            }
+            for p in &paths {
+                assert_eq!(FieldMap::locate_in(text, p), map.locate(p), "{p}");
+            }
+        }
     }
 
     const SCENARIO: &str = "(\n    name: \"s\",\n    studies: [\n        Theory((name: \"t\", lambdas: [1.0])),\n        Threshold((name: \"u\", tolerance: 1e-3)),\n    ],\n)\n";
