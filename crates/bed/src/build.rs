@@ -9,9 +9,10 @@ use std::path::Path;
 use crate::bed::{Bed, PieceSpan, Spheres};
 use crate::error::{BedError, Result};
 use crate::generate::generate;
+use crate::limits::{MAX_DIAMETER_RATIO, unit_hint};
 use crate::overlap::{check_overlaps, check_walls};
 use crate::spec::{BedSpec, PieceKind, SphereSpec};
-use crate::validate::{count, material_name, validate_piece};
+use crate::validate::{count, diameter_range, material_name, validate_piece};
 use crate::walls::build_wall;
 
 /// Largest number of spheres in a bed (fixed and mobile together), checked before anything is
@@ -150,7 +151,40 @@ impl BedSpec {
         for (i, piece) in self.pieces.iter().enumerate() {
             material_name(|| format!("pieces[{i}].material"), &piece.material)?;
         }
-        Ok(())
+        self.check_diameter_ratio(lists)
+    }
+
+    /// The largest diameter any piece can generate must be at most [`MAX_DIAMETER_RATIO`] × the
+    /// smallest: the overlap check's and pocket search's grids are sized for the largest sphere,
+    /// so far smaller spheres crowd their cells (`limits.rs` has the measured cost).
+    fn check_diameter_ratio(&self, lists: &[Option<Vec<SphereSpec>>]) -> Result<()> {
+        let mut smallest: Option<(f64, String)> = None;
+        let mut largest: Option<(f64, String)> = None;
+        for (i, piece) in self.pieces.iter().enumerate() {
+            if let Some([lo, hi]) = diameter_range(piece, lists[i].as_deref(), i) {
+                if smallest.as_ref().is_none_or(|s| lo.0 < s.0) {
+                    smallest = Some(lo);
+                }
+                if largest.as_ref().is_none_or(|l| hi.0 > l.0) {
+                    largest = Some(hi);
+                }
+            }
+        }
+        let (Some((min, min_field)), Some((max, field))) = (smallest, largest) else {
+            return Ok(());
+        };
+        let bound = MAX_DIAMETER_RATIO * min;
+        if max <= bound {
+            return Ok(());
+        }
+        Err(BedError::OutOfRange {
+            field,
+            value: max,
+            valid: format!(
+                "<= {MAX_DIAMETER_RATIO} × the smallest sphere diameter of the bed ({min:?} m at {min_field}) = {bound:?} m (MAX_DIAMETER_RATIO: the neighbour grids are sized for the largest sphere, so far smaller ones crowd their cells){}",
+                unit_hint(max, (min, bound))
+            ),
+        })
     }
 
     /// Lays out every piece into the fixed or the mobile spheres, interning materials in piece

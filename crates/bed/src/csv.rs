@@ -1,6 +1,7 @@
 //! Sphere CSV files: `x,y,z,diameter` in metres, one sphere a line.
 //!
-//! Blank lines and lines starting with `#` are skipped; the first other line may be a header
+//! Numbers are finite and within ±10⁶ m ([`crate::MAX_COORDINATE`]), diameters > 0. Blank lines
+//! and lines starting with `#` are skipped; the first other line may be a header
 //! (it is one when its first field is `x`, any case) and must then start with `x,y,z,diameter`;
 //! columns after the fourth are ignored, so a file written by [`crate::Bed::write_csv`] reads
 //! back.
@@ -84,6 +85,15 @@ pub fn parse_spheres(text: &str, file: &str) -> Result<Vec<SphereSpec>> {
             }
             if c == 3 && x <= 0.0 {
                 return Err(err(c, format!("{field}: a diameter must be > 0 (m)")));
+            }
+            // The bed's box (`MAX_COORDINATE`), checked here where the line is known.
+            if x.abs() > crate::limits::MAX_COORDINATE {
+                return Err(err(
+                    c,
+                    format!(
+                        "{field}: must be within ±1e6 m (MAX_COORDINATE; lengths are in metres)"
+                    ),
+                ));
             }
             *slot = x;
         }

@@ -300,7 +300,7 @@ impl BedError {
                 let at = source
                     .field()
                     .map(|f| f.split(' ').next().unwrap_or(f).to_owned())
-                    .and_then(|f| crate::locate::FieldMap::new(text).locate(&f));
+                    .and_then(|f| crate::locate::FieldMap::locate_in(text, &f));
                 match at {
                     Some((line, column)) => BedError::At {
                         file,
@@ -424,11 +424,6 @@ pub(crate) fn non_negative(field: impl FnOnce() -> String, value: f64) -> Result
 /// `value` must be finite.
 pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
     check::finite(value).map_err(|e| out_of_range(field(), e))
-}
-
-/// A vector must be finite in every component.
-pub(crate) fn finite_vec(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
-    check::finite_vec(v).map_err(|e| bad_vector(field(), e))
 }
 
 /// A vector must be finite and non-zero; returns it normalised.

@@ -5,6 +5,7 @@ use glam::DVec3;
 
 use crate::bed::Spheres;
 use crate::error::{self, BedError, Result};
+use crate::limits;
 use crate::rng::Rng;
 use crate::spec::{
     Anchor, DiameterDistribution, Jitter, Perturbation, PieceKind, PieceSpec, Region, SphereSpec,
@@ -96,11 +97,12 @@ impl Emitter<'_> {
             Some(p) => p.apply(c, d)?,
             None => (c, d),
         };
-        // Finite inputs can still overflow: a layer's spacing times its index, a jitter added
-        // to a huge coordinate. Refuse them here, before any geometry sees an infinity.
+        // Inputs inside the box can still lay out beyond it: a layer's spacing times its
+        // index, a jitter added to a coordinate near the edge. Refuse them here, before any
+        // geometry or grid sees them.
         let (i, k) = (self.piece, self.emitted);
         let sphere = || format!("pieces[{i}].sphere[{k}]");
-        error::finite_vec(
+        limits::coordinate(
             || format!("{} (after layout and perturbation).centre", sphere()),
             c,
         )?;

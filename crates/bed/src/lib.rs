@@ -52,6 +52,7 @@ pub mod error;
 mod export;
 mod generate;
 mod grid;
+mod limits;
 pub mod locate;
 mod overlap;
 mod place;
@@ -67,6 +68,10 @@ mod walls;
 pub use bed::{Bed, PieceSpan, Spheres, Wall, WallShape};
 pub use build::{MAX_PLACED_SPHERES, MAX_SPHERES, from_ron, load};
 pub use error::{BedError, Result, SphereId};
+pub use limits::{
+    MAX_COORDINATE, MAX_DIAMETER_RATIO, MAX_GRAIN_RATIO, MAX_OVERLAP_VISITS, MAX_POCKET_VISITS,
+    MAX_WALL_TRIANGLES, MIN_GRAIN_RATIO,
+};
 pub use overlap::OVERLAP_TOLERANCE;
 pub use pocket::{
     ChainLink, Downstream, INSIDE_TOLERANCE, Orientation, Placement, Pocket, RAY_TOLERANCE,

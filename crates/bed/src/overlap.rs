@@ -7,6 +7,7 @@ use glam::DVec3;
 use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
 use crate::grid::try_grid;
+use crate::limits::MAX_OVERLAP_VISITS;
 
 /// Two spheres (or a sphere and a wall) may interpenetrate by this fraction of the sum of radii
 /// (resp. the radius) without being reported: touching spheres of a lattice computed in floating
@@ -31,6 +32,19 @@ pub(crate) fn check_overlaps(bed: &Bed) -> Result<()> {
         || "pieces".into(),
         "the neighbour grid of the overlap check (16 bytes a sphere)",
     )?;
+    // The visits the check will make, counted first: spheres far smaller than the largest, or
+    // clusters far apart, crowd the grid's cells (it has at most 2n + 64 of them).
+    let visits: u128 = (0..n)
+        .map(|i| grid.query_count(centre(i), radius(i) + rmax) as u128)
+        .sum();
+    if visits > MAX_OVERLAP_VISITS {
+        return Err(BedError::TooMany {
+            field: "pieces".into(),
+            what: "sphere visits for the overlap check (MAX_OVERLAP_VISITS: its grid, sized for the largest sphere and at most 2n + 64 cells over the whole bed, is crowded by spheres far smaller than the largest or by clusters far apart)",
+            count: visits,
+            max: MAX_OVERLAP_VISITS,
+        });
+    }
     let mut worst: Option<(usize, usize, f64, f64, f64)> = None;
     let mut pairs = 0usize;
     for i in 0..n {

@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use crate::error::{self, BedError, Result};
+use crate::limits;
 use crate::spec::Region;
 
 impl Region {
@@ -36,8 +37,8 @@ impl Region {
     pub fn validate(&self, field: &str) -> Result<()> {
         match self {
             Region::Box { min, max } => {
-                error::finite_vec(|| format!("{field}.Box.min"), *min)?;
-                error::finite_vec(|| format!("{field}.Box.max"), *max)?;
+                limits::coordinate(|| format!("{field}.Box.min"), *min)?;
+                limits::coordinate(|| format!("{field}.Box.max"), *max)?;
                 if !max.cmpge(*min).all() {
                     return Err(BedError::BadVector {
                         field: format!("{field}.Box.max"),
@@ -52,10 +53,10 @@ impl Region {
                 radius,
                 length,
             } => {
-                error::finite_vec(|| format!("{field}.Cylinder.base"), *base)?;
+                limits::coordinate(|| format!("{field}.Cylinder.base"), *base)?;
                 error::direction(|| format!("{field}.Cylinder.axis"), *axis)?;
-                error::positive(|| format!("{field}.Cylinder.radius"), *radius)?;
-                error::positive(|| format!("{field}.Cylinder.length"), *length)?;
+                limits::length(|| format!("{field}.Cylinder.radius"), *radius)?;
+                limits::length(|| format!("{field}.Cylinder.length"), *length)?;
             }
             Region::Union(rs) | Region::Intersection(rs) => {
                 let name = if matches!(self, Region::Union(_)) {

@@ -7,6 +7,7 @@ use glam::{DVec2, DVec3};
 use crate::bed::Bed;
 use crate::error::{self, BedError, Result, SphereId};
 use crate::grid::{Grid, try_grid};
+use crate::limits::{MAX_GRAIN_RATIO, MAX_POCKET_VISITS, MIN_GRAIN_RATIO, unit_hint};
 use crate::overlap::OVERLAP_TOLERANCE;
 use crate::pocket::{INSIDE_TOLERANCE, Orientation, Pocket, SAME_REST_TOLERANCE};
 
@@ -202,6 +203,41 @@ impl<'a> Surface<'a> {
         self.bed.sphere(i).0
     }
 
+    /// Refuses a search that would visit more than [`MAX_POCKET_VISITS`] spheres, counted from
+    /// the grid before the work is done: without the neighbour lists (`offsets` `None`), the
+    /// visits that list them; with them, those plus, for every pair of a sphere's neighbours, the
+    /// spheres its blocking check can visit (the resting centre is within r₁ + rᵢ of the sphere,
+    /// so a query of twice the blocking reach around the sphere holds them all).
+    fn check_work(&self, field: &str, offsets: Option<&[usize]>) -> Result<()> {
+        let d = 2.0 * self.r1;
+        let block = 2.0 * (self.r1 + self.rmax);
+        let mut visits: u128 = 0;
+        for i in 0..self.nf {
+            let (ci, ri) = (self.centre(i), self.radius(i));
+            visits += self.grid.query_count(ci, ri + self.rmax + d) as u128;
+            if let Some(o) = offsets {
+                let k = (o[i + 1] - o[i]) as u128;
+                let pairs = k * k.saturating_sub(1) / 2;
+                if pairs > 0 {
+                    visits += pairs * (1 + self.grid.query_count(ci, block) as u128);
+                }
+            }
+        }
+        if visits <= MAX_POCKET_VISITS {
+            return Ok(());
+        }
+        Err(BedError::TooMany {
+            field: field.into(),
+            what: if offsets.is_none() {
+                "sphere visits to list the neighbours of the pocket search (MAX_POCKET_VISITS: the grain is large for the bed's spheres, or the bed large for the grain)"
+            } else {
+                "sphere visits for the pocket search to examine the triples of neighbours (MAX_POCKET_VISITS: the grain is large for the bed's spheres, or the bed large for the grain)"
+            },
+            count: visits,
+            max: MAX_POCKET_VISITS,
+        })
+    }
+
     fn radius(&self, i: usize) -> f64 {
         self.bed.sphere(i).1
     }
@@ -341,6 +377,33 @@ impl<'a> Surface<'a> {
 }
 
 impl Bed {
+    /// The grain must be within [`MIN_GRAIN_RATIO`, `MAX_GRAIN_RATIO`] × the largest fixed
+    /// sphere diameter (the bed has fixed spheres): outside, it is a unit mistake, and a large
+    /// grain makes the pocket search examine ~(ratio)⁴ triples a sphere.
+    fn check_grain_ratio(&self, grain_diameter: f64, field: &str) -> Result<()> {
+        let largest = 2.0 * self.fixed.radii().iter().fold(0.0f64, |a, &b| a.max(b));
+        let (lo, hi) = (MIN_GRAIN_RATIO * largest, MAX_GRAIN_RATIO * largest);
+        if (lo..=hi).contains(&grain_diameter) {
+            return Ok(());
+        }
+        let hint = if grain_diameter > hi {
+            unit_hint(grain_diameter, (lo, hi))
+        } else if (lo..=hi).contains(&(grain_diameter * 1e3)) {
+            format!(
+                "; lengths are in metres: is the bed, whose largest fixed sphere is {largest:?} m across, written in millimetres?"
+            )
+        } else {
+            "; lengths are in metres".into()
+        };
+        Err(BedError::OutOfRange {
+            field: field.into(),
+            value: grain_diameter,
+            valid: format!(
+                "within [{MIN_GRAIN_RATIO}, {MAX_GRAIN_RATIO}] × the largest fixed sphere diameter of the bed ({largest:?} m), i.e. [{lo:?}, {hi:?}] m (MIN_GRAIN_RATIO, MAX_GRAIN_RATIO){hint}"
+            ),
+        })
+    }
+
     /// Every pocket of the bed for a grain of diameter `grain_diameter` (m), ordered by their
     /// support indices. Errors: a bad diameter, no fixed sphere, or no pocket at all (with a
     /// count of why the candidate triples failed).
@@ -355,8 +418,11 @@ impl Bed {
         if self.fixed.is_empty() {
             return Err(BedError::Empty);
         }
+        self.check_grain_ratio(grain_diameter, field)?;
         let surface = Surface::new(self, grain_diameter, field)?;
+        surface.check_work(field, None)?;
         let (offsets, adj) = surface.neighbours(field)?;
+        surface.check_work(field, Some(&offsets))?;
         let nbrs = |i: usize| &adj[offsets[i]..offsets[i + 1]];
         let mut pockets = Vec::new();
         let (mut candidates, mut falls, mut off, mut blocked) = (0, 0, 0, 0);
@@ -434,6 +500,7 @@ impl Bed {
         if supports[0] == supports[1] || supports[1] == supports[2] || supports[0] == supports[2] {
             return Err(BedError::Degenerate { supports });
         }
+        self.check_grain_ratio(grain_diameter, field)?;
         let surface = Surface::new(self, grain_diameter, field)?;
         surface.rest(supports).map(|(p, _)| p).map_err(|r| match r {
             Reject::FallsThrough => BedError::FallsThrough {

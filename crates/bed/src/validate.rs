@@ -2,6 +2,7 @@
 //! piece they allow.
 
 use crate::error::{self, BedError, Result};
+use crate::limits;
 use crate::spec::{
     DiameterDistribution, Flow, Jitter, Perturbation, PieceKind, PieceSpec, PlacementSpec,
     PocketChoice, SphereSpec,
@@ -34,9 +35,9 @@ pub(crate) fn validate_piece(
                     });
                 }
             }
-            let d = error::positive(|| f("kind.HexLayer.diameter"), *diameter)?;
-            let g = error::non_negative(|| f("kind.HexLayer.gap"), *gap)?;
-            error::finite_vec(|| f("kind.HexLayer.origin"), *origin)?;
+            let d = limits::length(|| f("kind.HexLayer.diameter"), *diameter)?;
+            let g = limits::length_or_zero(|| f("kind.HexLayer.gap"), *gap)?;
+            limits::coordinate(|| f("kind.HexLayer.origin"), *origin)?;
             error::finite(|| f("kind.HexLayer.angle_deg"), *angle_deg)?;
             let s = d + g;
             if *layers > 1 && 3.0 * d * d - s * s <= 0.0 {
@@ -65,8 +66,8 @@ pub(crate) fn validate_piece(
                 _ => "kind.Csv",
             };
             for (k, s) in spheres.iter().enumerate() {
-                error::finite_vec(|| f(&format!("{kind}[{k}].centre")), s.centre)?;
-                error::positive(|| f(&format!("{kind}[{k}].diameter")), s.diameter)?;
+                limits::coordinate(|| f(&format!("{kind}[{k}].centre")), s.centre)?;
+                limits::length(|| f(&format!("{kind}[{k}].diameter")), s.diameter)?;
             }
             Nominal::List(spheres)
         }
@@ -110,7 +111,7 @@ fn validate_perturbation(p: &Perturbation, nominal: Nominal<'_>, i: usize) -> Re
         let (name, min, max, needs_nominal) = match dist {
             DiameterDistribution::Uniform { min, max } => ("Uniform", *min, *max, false),
             DiameterDistribution::Normal { std, min, max } => {
-                error::non_negative(|| f("diameter.Normal.std"), *std)?;
+                limits::length_or_zero(|| f("diameter.Normal.std"), *std)?;
                 ("Normal", *min, *max, true)
             }
             DiameterDistribution::LogNormal { sigma, min, max } => {
@@ -118,12 +119,12 @@ fn validate_perturbation(p: &Perturbation, nominal: Nominal<'_>, i: usize) -> Re
                 ("LogNormal", *min, *max, true)
             }
         };
-        error::positive(|| f(&format!("diameter.{name}.min")), min)?;
-        if !(max.is_finite() && max >= min) {
+        limits::length(|| f(&format!("diameter.{name}.min")), min)?;
+        if !(max.is_finite() && max >= min && max <= limits::MAX_COORDINATE) {
             return Err(BedError::OutOfRange {
                 field: f(&format!("diameter.{name}.max")),
                 value: max,
-                valid: format!("finite and >= min = {min:?}"),
+                valid: format!("finite, >= min = {min:?} and <= 1e6 m (MAX_COORDINATE)"),
             });
         }
         if needs_nominal {
@@ -141,16 +142,53 @@ fn validate_perturbation(p: &Perturbation, nominal: Nominal<'_>, i: usize) -> Re
     for (name, j) in [("horizontal", &p.horizontal), ("vertical", &p.vertical)] {
         match j {
             Some(Jitter::Uniform { max }) => {
-                error::non_negative(|| f(&format!("{name}.Uniform.max")), *max)?;
+                limits::length_or_zero(|| f(&format!("{name}.Uniform.max")), *max)?;
             }
             Some(Jitter::Normal { std, max }) => {
-                error::non_negative(|| f(&format!("{name}.Normal.std")), *std)?;
-                error::non_negative(|| f(&format!("{name}.Normal.max")), *max)?;
+                limits::length_or_zero(|| f(&format!("{name}.Normal.std")), *std)?;
+                limits::length_or_zero(|| f(&format!("{name}.Normal.max")), *max)?;
             }
             None => {}
         }
     }
     Ok(())
+}
+
+/// The smallest and largest diameters a piece can generate (nominal, or the range of its
+/// diameter perturbation), each with the field that sets it; `None` for an empty list. Called
+/// after [`validate_piece`], so every number is valid.
+pub(crate) fn diameter_range(
+    piece: &PieceSpec,
+    list: Option<&[SphereSpec]>,
+    i: usize,
+) -> Option<[(f64, String); 2]> {
+    if let Some(dist) = piece.perturb.as_ref().and_then(|p| p.diameter.as_ref()) {
+        let (name, min, max) = match *dist {
+            DiameterDistribution::Uniform { min, max } => ("Uniform", min, max),
+            DiameterDistribution::Normal { min, max, .. } => ("Normal", min, max),
+            DiameterDistribution::LogNormal { min, max, .. } => ("LogNormal", min, max),
+        };
+        let f = |end: &str| format!("pieces[{i}].perturb.diameter.{name}.{end}");
+        return Some([(min, f("min")), (max, f("max"))]);
+    }
+    let (spheres, kind): (&[SphereSpec], &str) = match (&piece.kind, list) {
+        (PieceKind::HexLayer { diameter, .. }, _) => {
+            let f = format!("pieces[{i}].kind.HexLayer.diameter");
+            return Some([(*diameter, f.clone()), (*diameter, f)]);
+        }
+        (PieceKind::Spheres { spheres, .. }, _) => (spheres, "Spheres.spheres"),
+        (PieceKind::Csv { .. }, Some(l)) => (l, "Csv"),
+        (PieceKind::Csv { .. }, None) => (&[], "Csv"),
+    };
+    let by =
+        |a: &(usize, &SphereSpec), b: &(usize, &SphereSpec)| a.1.diameter.total_cmp(&b.1.diameter);
+    let lo = spheres.iter().enumerate().min_by(by)?;
+    let hi = spheres.iter().enumerate().max_by(by)?;
+    let f = |k: usize| match &piece.kind {
+        PieceKind::Csv { path } => format!("pieces[{i}].kind.Csv.path ({path}, sphere {k})"),
+        _ => format!("pieces[{i}].kind.{kind}[{k}].diameter"),
+    };
+    Some([(lo.1.diameter, f(lo.0)), (hi.1.diameter, f(hi.0))])
 }
 
 /// Spheres a piece generates before regions.
@@ -181,7 +219,8 @@ pub(crate) fn material_name(field: impl FnOnce() -> String, name: &str) -> Resul
 impl PlacementSpec {
     /// Checks the grain diameter and flow angles.
     pub fn validate(&self) -> Result<()> {
-        error::positive(|| "placement.grain_diameter".into(), self.grain_diameter)?;
+        // The ratio to the bed's spheres is checked when the bed is known (`Bed::pockets`).
+        limits::length(|| "placement.grain_diameter".into(), self.grain_diameter)?;
         match self.flow {
             Flow::Angle { deg } => {
                 error::finite(|| "placement.flow.Angle.deg".into(), deg)?;
@@ -197,7 +236,7 @@ impl PlacementSpec {
             }
         }
         if let PocketChoice::Nearest(p) = self.pocket {
-            error::finite_vec(|| "placement.pocket.Nearest".into(), p)?;
+            limits::coordinate(|| "placement.pocket.Nearest".into(), p)?;
         }
         Ok(())
     }

@@ -6,6 +6,7 @@ use parry3d_f64::shape::{Cuboid, HalfSpace, TriMesh};
 
 use crate::bed::{Wall, WallShape};
 use crate::error::{self, BedError, Result};
+use crate::limits;
 use crate::spec::WallSpec;
 use crate::validate::material_name;
 
@@ -22,7 +23,7 @@ pub(crate) fn build_wall(
             normal,
             material,
         } => {
-            let p = error::finite_vec(|| f("HalfSpace.point"), *point)?;
+            let p = limits::coordinate(|| f("HalfSpace.point"), *point)?;
             let n = error::direction(|| f("HalfSpace.normal"), *normal)?;
             (
                 WallShape::HalfSpace(HalfSpace::new(n)),
@@ -37,13 +38,13 @@ pub(crate) fn build_wall(
             angle_deg,
             material,
         } => {
-            let c = error::finite_vec(|| f("Cuboid.centre"), *centre)?;
-            let he = error::finite_vec(|| f("Cuboid.half_extents"), *half_extents)?;
+            let c = limits::coordinate(|| f("Cuboid.centre"), *centre)?;
+            let he = limits::coordinate(|| f("Cuboid.half_extents"), *half_extents)?;
             if !he.cmpgt(DVec3::ZERO).all() {
                 return Err(BedError::BadVector {
                     field: f("Cuboid.half_extents"),
                     value: he.to_array(),
-                    valid: "> 0 in every component",
+                    valid: "> 0 and <= 1e6 m (MAX_COORDINATE) in every component",
                 });
             }
             let a = error::direction(|| f("Cuboid.axis"), *axis)?;
@@ -85,8 +86,22 @@ fn trimesh(
     triangles: &[[u32; 3]],
     f: &impl Fn(&str) -> String,
 ) -> Result<TriMesh> {
+    for (name, len) in [("vertices", vertices.len()), ("triangles", triangles.len())] {
+        if len > limits::MAX_WALL_TRIANGLES {
+            return Err(BedError::TooMany {
+                field: f(&format!("TriMesh.{name}")),
+                what: if name == "vertices" {
+                    "vertices"
+                } else {
+                    "triangles"
+                },
+                count: len as u128,
+                max: limits::MAX_WALL_TRIANGLES as u128,
+            });
+        }
+    }
     for (k, v) in vertices.iter().enumerate() {
-        error::finite_vec(|| f(&format!("TriMesh.vertices[{k}]")), *v)?;
+        limits::coordinate(|| f(&format!("TriMesh.vertices[{k}]")), *v)?;
     }
     if triangles.is_empty() {
         return Err(BedError::Invalid {
@@ -112,8 +127,8 @@ fn trimesh(
             });
         }
     }
-    // parry3d takes the lists by value: copy them fallibly (the index parry3d builds over
-    // them is its own allocation).
+    // parry3d takes the lists by value: copy them fallibly (its own index over them, ~100 bytes
+    // a triangle, cannot be reserved fallibly: the cap on triangles above bounds it).
     let what = "a copy of the mesh for parry3d";
     let mut v = Vec::new();
     error::reserve_exact(&mut v, vertices.len(), || f("TriMesh.vertices"), what)?;

@@ -11,51 +11,83 @@ fn try_load(name: &str) -> Result<entrain_bed::Bed, BedError> {
 }
 
 // ---- 1. Finite input whose geometry overflows f64 ----
+//
+// These inputs were accepted when only finiteness was checked, and had to be built without a
+// panic. Every coordinate and length is now bounded by the box of ±1e6 m (issue 17: "a wall
+// centred at x = 1e308 passes check and fails later"), so each is refused at the field that
+// leaves it, with its line and column; what is laid out beyond the box from fields inside it is
+// refused naming the sphere.
+
+/// The field, line and column of a refused file.
+fn refused_at(name: &str) -> (String, usize, usize) {
+    match try_load(name) {
+        Err(BedError::At {
+            line,
+            column,
+            source,
+            ..
+        }) => (source.field().unwrap_or("").to_owned(), line, column),
+        Err(e) => panic!("{name}: expected a located error, got {e:?}"),
+        Ok(bed) => panic!("{name}: built {} spheres", bed.fixed.len()),
+    }
+}
 
 #[test]
-fn centres_spread_over_more_than_the_f64_range_do_not_panic() {
-    // The two spheres are finite, 2e308 m apart: the bed is valid, the neighbour grid falls back
-    // to one cell. No triple of spheres exists, so the placement finds no pocket.
-    let e = try_load("huge_spread.ron").expect_err("two spheres hold no grain");
-    assert!(
-        matches!(e.root(), BedError::NoPocket { candidates: 0, .. }),
-        "{e:?}"
+fn centres_spread_over_more_than_the_f64_range_are_refused_at_the_centre() {
+    // Two finite centres 2e308 m apart: outside the box.
+    let (field, line, _) = refused_at("huge_spread.ron");
+    assert_eq!(
+        (field.as_str(), line),
+        ("pieces[0].kind.Spheres.spheres[0].centre", 4)
     );
 }
 
 #[test]
-fn a_layer_whose_spacing_overflows_names_the_piece_and_sphere() {
-    let e = try_load("huge_gap.ron").expect_err("x = 2 × 1e308 is not finite");
-    match e.root() {
-        BedError::BadVector { field, value, .. } => {
-            assert!(field.starts_with("pieces[0].sphere[2]"), "{field}");
-            assert!(field.ends_with(".centre"), "{field}");
-            assert!(value[0].is_infinite(), "{value:?}");
-        }
-        other => panic!("expected BadVector, got {other:?}"),
-    }
-    let msg = e.to_string();
+fn a_gap_beyond_the_box_is_refused_at_the_gap() {
+    let (field, line, _) = refused_at("huge_gap.ron");
+    assert_eq!((field.as_str(), line), ("pieces[0].kind.HexLayer.gap", 3));
+    let msg = try_load("huge_gap.ron").unwrap_err().to_string();
     assert!(
-        msg.contains("huge_gap.ron") && msg.contains("finite"),
+        msg.contains("huge_gap.ron:3:") && msg.contains("<= 1e6 m"),
         "{msg}"
     );
 }
 
 #[test]
-fn a_jitter_that_spreads_the_layer_over_the_f64_range_does_not_panic() {
-    // Vertical jitter of ±1.7e308 m: every centre is finite but the spheres are far apart, so
-    // the bed builds and no pocket holds the grain (every triple is far from touching).
-    match try_load("huge_jitter.ron") {
-        Err(e) => assert!(matches!(e.root(), BedError::NoPocket { .. }), "{e:?}"),
-        Ok(bed) => panic!("{} pockets on a scattered bed", bed.pockets.len()),
+fn a_layer_laid_out_beyond_the_box_names_the_piece_and_sphere() {
+    let e = try_load("layout_outside_box.ron").expect_err("x = 1.2e6 m");
+    match e.root() {
+        BedError::BadVector { field, value, .. } => {
+            assert!(field.starts_with("pieces[0].sphere[2]"), "{field}");
+            assert!(field.ends_with(".centre"), "{field}");
+            assert_eq!(value[0], 2.0 * (1.0 + 6e5), "{value:?}");
+        }
+        other => panic!("expected BadVector, got {other:?}"),
     }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("layout_outside_box.ron") && msg.contains("±1e6 m"),
+        "{msg}"
+    );
 }
 
 #[test]
-fn a_jitter_that_overflows_a_coordinate_names_the_piece_and_sphere() {
-    let e = try_load("huge_overflow.ron").expect_err("1.7e308 + jitter overflows");
+fn a_jitter_beyond_the_box_is_refused_at_the_jitter() {
+    let (field, line, _) = refused_at("huge_jitter.ron");
+    assert_eq!(
+        (field.as_str(), line),
+        ("pieces[0].perturb.vertical.Uniform.max", 5)
+    );
+}
+
+#[test]
+fn a_jitter_that_moves_a_sphere_beyond_the_box_names_the_piece_and_sphere() {
+    let (field, _, _) = refused_at("huge_overflow.ron");
+    assert_eq!(field, "pieces[0].kind.Spheres.spheres[0].centre");
+    let e = try_load("jitter_outside_box.ron").expect_err("some z > 1e6 m");
     assert!(
-        matches!(e.root(), BedError::BadVector { field, .. } if field.starts_with("pieces[0].sphere[")),
+        matches!(e.root(), BedError::BadVector { field, value, .. }
+            if field.starts_with("pieces[0].sphere[") && value[2] > 1e6),
         "{e:?}"
     );
 }
