@@ -65,7 +65,9 @@ impl BedSpec {
         let (fixed, mobile, pieces) = self.generate_pieces(&lists, &mut materials)?;
         let mut walls = Vec::with_capacity(self.walls.len());
         for (i, w) in self.walls.iter().enumerate() {
-            walls.push(build_wall(w, i, &mut |name: &str| materials.intern(name))?);
+            walls.push(build_wall(w, i, &mut |name: &str, field: &str| {
+                materials.intern(name, field)
+            })?);
         }
         let mut bed = Bed {
             fixed,
@@ -94,12 +96,17 @@ impl BedSpec {
             lists.push(match &piece.kind {
                 PieceKind::Csv { path } => {
                     let full = base_dir.join(path);
-                    // Out of memory is named by the piece's `path`, so it points into the RON.
+                    // Out of memory and a file that cannot be read are named by the piece's
+                    // `path`, so they point into the RON; a bad line points into the CSV.
                     Some(crate::csv::read_spheres(&full).map_err(|e| match e {
                         BedError::OutOfMemory { field, what, bytes } => BedError::OutOfMemory {
                             field: format!("pieces[{i}].kind.Csv.path ({field})"),
                             what,
                             bytes,
+                        },
+                        e @ BedError::Io { .. } => BedError::Field {
+                            field: format!("pieces[{i}].kind.Csv.path"),
+                            source: Box::new(e),
                         },
                         other => other,
                     })?)
@@ -209,7 +216,7 @@ impl BedSpec {
             Spheres::try_with_capacity(n_mobile, "pieces", "the mobile spheres (34 bytes each)")?;
         let mut pieces = Vec::with_capacity(self.pieces.len());
         for (i, piece) in self.pieces.iter().enumerate() {
-            let material = materials.intern(&piece.material)?;
+            let material = materials.intern(&piece.material, &format!("pieces[{i}].material"))?;
             let out = if piece.mobile {
                 &mut mobile
             } else {
@@ -238,15 +245,16 @@ struct Materials {
 }
 
 impl Materials {
-    /// The index of `name`, added if new; an error past `u16::MAX + 1` names.
-    fn intern(&mut self, name: &str) -> Result<u16> {
+    /// The index of `name`, added if new; an error past `u16::MAX + 1` names, naming `field`
+    /// (where the name is written).
+    fn intern(&mut self, name: &str, field: &str) -> Result<u16> {
         let materials = &mut self.names;
         if let Some(i) = materials.iter().position(|m| m == name) {
             return Ok(i as u16);
         }
         if materials.len() > u16::MAX as usize {
             return Err(BedError::TooMany {
-                field: format!("material {name:?}"),
+                field: format!("{field} ({name:?})"),
                 what: "materials",
                 count: materials.len() as u128 + 1,
                 max: u16::MAX as u128 + 1,

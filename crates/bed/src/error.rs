@@ -59,6 +59,15 @@ pub enum BedError {
         /// The error, naming the field.
         source: Box<BedError>,
     },
+    /// An error in what a field refers to (the file of a `Csv` piece that cannot be read),
+    /// under that field, so that it is located at the field's line and column.
+    #[error("{field}: {source}")]
+    Field {
+        /// The field, as a path into the specification (e.g. `pieces[0].kind.Csv.path`).
+        field: String,
+        /// The error.
+        source: Box<BedError>,
+    },
     /// A semantic error found after parsing a file: the file, then the error.
     #[error("{file}: {source}")]
     InFile {
@@ -273,7 +282,9 @@ impl BedError {
     /// The error without the file wrapper: what went wrong, whatever file it was found in.
     pub fn root(&self) -> &BedError {
         match self {
-            BedError::InFile { source, .. } | BedError::At { source, .. } => source.root(),
+            BedError::InFile { source, .. }
+            | BedError::At { source, .. }
+            | BedError::Field { source, .. } => source.root(),
             other => other,
         }
     }
@@ -286,20 +297,51 @@ impl BedError {
             | BedError::Invalid { field, .. }
             | BedError::NoSuchPocket { field, .. }
             | BedError::TooMany { field, .. }
-            | BedError::OutOfMemory { field, .. } => Some(field),
+            | BedError::OutOfMemory { field, .. }
+            | BedError::Field { field, .. } => Some(field),
             BedError::InFile { source, .. } | BedError::At { source, .. } => source.field(),
             _ => None,
         }
     }
 
-    /// Wraps a semantic error with its file and, when it names a field written in `text`, the
-    /// line and column of that field.
+    /// The path into the specification this error points at: the field it names, or, for an
+    /// error about spheres, walls or the grain, the piece, wall or placement field that made
+    /// them (`pieces[1]` for an overlap with a sphere of that piece, `placement.flow` for an
+    /// ambiguous flow). `None` for syntax, CSV and I/O errors, which carry their own position.
+    pub fn locus(&self) -> Option<String> {
+        if let Some(f) = self.field() {
+            // A field may carry words after a space (`pieces[0].kind.HexLayer (nx × ny × layers)`).
+            return Some(f.split(' ').next().unwrap_or(f).to_owned());
+        }
+        let placement = |name: &str| Some(format!("placement.{name}"));
+        match self {
+            BedError::InFile { source, .. } | BedError::At { source, .. } => source.locus(),
+            // The later sphere of the pair: the piece that added the overlap.
+            BedError::Overlap { b, .. } => Some(format!("pieces[{}]", b.piece)),
+            BedError::WallOverlap { wall, .. } => Some(format!("walls[{wall}]")),
+            BedError::Empty => Some("pieces".into()),
+            // Named supports that do not hold the grain.
+            BedError::FallsThrough { .. }
+            | BedError::NotOnAllThree { .. }
+            | BedError::Blocked { .. }
+            | BedError::Degenerate { .. } => placement("pocket"),
+            BedError::GrainInWall { link: None, .. } => placement("pocket"),
+            BedError::GrainInWall { link: Some(_), .. } | BedError::BedTooSmall { .. } => {
+                placement("pockets_downstream")
+            }
+            BedError::NoPocket { .. } => placement("grain_diameter"),
+            BedError::AmbiguousFlow { .. } => placement("flow"),
+            _ => None,
+        }
+    }
+
+    /// Wraps a semantic error with its file and, when its [`BedError::locus`] is written in
+    /// `text` (or a parent of it is), the line and column there.
     pub(crate) fn located(self, file: &str, text: &str) -> BedError {
         match self.in_file(file) {
             BedError::InFile { file, source } => {
                 let at = source
-                    .field()
-                    .map(|f| f.split(' ').next().unwrap_or(f).to_owned())
+                    .locus()
                     .and_then(|f| crate::locate::FieldMap::locate_in(text, &f));
                 match at {
                     Some((line, column)) => BedError::At {

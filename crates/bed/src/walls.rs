@@ -10,11 +10,11 @@ use crate::limits;
 use crate::spec::WallSpec;
 use crate::validate::material_name;
 
-/// Builds wall `i`; `intern` gives the index of a material name.
+/// Builds wall `i`; `intern` gives the index of a material name (written at the field given).
 pub(crate) fn build_wall(
     w: &WallSpec,
     i: usize,
-    intern: &mut impl FnMut(&str) -> Result<u16>,
+    intern: &mut impl FnMut(&str, &str) -> Result<u16>,
 ) -> Result<Wall> {
     let f = |name: &str| format!("walls[{i}].{name}");
     let (shape, pose, material) = match w {
@@ -74,7 +74,7 @@ pub(crate) fn build_wall(
     Ok(Wall {
         shape,
         pose,
-        material: intern(material)?,
+        material: intern(material, &f(&format!("{kind}.material")))?,
         spec: w.clone(),
     })
 }

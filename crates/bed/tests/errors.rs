@@ -290,3 +290,66 @@ fn semantic_errors_give_the_line_and_column_of_the_field() {
         );
     }
 }
+
+/// Pins issue 17, "errors in beds that name the file but no line": an overlap, a sphere in a
+/// wall, a bed with no fixed sphere, chosen supports that do not hold the grain, no pocket, an
+/// ambiguous flow, a bed too short, a grain in a wall and a missing CSV file were reported as
+/// `file: message`. Every file under `tests/data/` that is refused now gives a line: a located
+/// error (`At`, at the field, piece, wall or placement field the error comes from), a syntax
+/// error, or a CSV error at the CSV file's line.
+#[test]
+fn every_refused_data_file_gives_a_line() {
+    let mut refused = 0;
+    let mut names: Vec<_> = std::fs::read_dir(data(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    names.sort();
+    for path in names {
+        let Err(e) = load(&path) else { continue };
+        refused += 1;
+        assert!(
+            matches!(
+                e,
+                BedError::At { .. } | BedError::Syntax { .. } | BedError::Csv { .. }
+            ),
+            "{}: no line: {e}",
+            path.display()
+        );
+    }
+    assert!(refused >= 40, "{refused} refused files");
+    // Where some of them point: the later piece of an overlap, the wall a sphere is in, the
+    // placement's fields, the CSV piece's path (the text at the reported column).
+    for (name, line, text) in [
+        ("overlap.ron", 4, "(kind: Spheres"),
+        ("through_floor.ron", 3, "HalfSpace("),
+        ("ambiguous_flow.ron", 6, "PerpendicularToEdge("),
+        ("too_small.ron", 8, "4,"),
+        ("no_pocket.ron", 3, "0.001"),
+        ("csv_missing_file.ron", 1, "\"no_such_file.csv\""),
+    ] {
+        let e = load(data(name)).map(|_| ()).unwrap_err();
+        let BedError::At {
+            line: l, column, ..
+        } = &e
+        else {
+            panic!("{name}: {e:?}");
+        };
+        let src = std::fs::read_to_string(data(name)).unwrap();
+        let at: String = src
+            .lines()
+            .nth(l - 1)
+            .unwrap()
+            .chars()
+            .skip(column - 1)
+            .collect();
+        assert!(
+            *l == line && at.starts_with(text),
+            "{name}: {l}:{column} at {at:?}"
+        );
+    }
+    let e = load(data("csv_missing_file.ron")).map(|_| ()).unwrap_err();
+    assert!(matches!(e.root(), BedError::Io { .. }), "{e:?}");
+    assert_eq!(e.field(), Some("pieces[0].kind.Csv.path"));
+}
