@@ -33,9 +33,213 @@ impl From<ron::error::SpannedError> for Syntax {
 }
 
 /// Parses RON text into `T`; a syntax error, an unknown or missing field or a wrong type is
-/// reported with its line and column.
+/// reported with its line and column. Where ron's message alone is cryptic, it is kept and
+/// preceded by what the text at the error says ([`Syntax::in_text`]).
 pub fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Syntax> {
-    ron::from_str(text).map_err(Syntax::from)
+    ron::from_str(text).map_err(|e| Syntax::in_text(e, text))
+}
+
+impl Syntax {
+    /// ron's error with what is wrong said from the text at its position, ron's own message
+    /// kept in parentheses: `nx: 16.0` for an integer reads `expected an integer, found 16.0`
+    /// (ron: "Expected comma", at the `.`, having read `16`), `orientation: MinusY` for an
+    /// `Option` reads ``expected `Some(MinusY)` or `None`: this field is optional``. A number is
+    /// then located at its first character. Other errors are ron's unchanged.
+    pub fn in_text(e: ron::error::SpannedError, text: &str) -> Self {
+        use ron::error::Error;
+        let plain = Syntax::from(e.clone());
+        let Some(at) = char_index(text, plain.line, plain.column) else {
+            return plain;
+        };
+        let chars: Vec<char> = text.chars().collect();
+        let found = |i: usize| token(&chars, i);
+        // ron may point at the blank before a value: what was found starts after it.
+        let value = skip_blank(&chars, at);
+        let expected = |what: &str| (format!("expected {what}, found {}", found(value)), value);
+        let (explained, start) = match &e.code {
+            // ron read the digits of `16.0` as an integer and stopped at the `.`.
+            Error::ExpectedComma | Error::ExpectedStructLikeEnd
+                if matches!(chars.get(at), Some('.' | 'e' | 'E')) =>
+            {
+                match integer_before(&chars, at) {
+                    Some(start) => (integer_found(&found(start)), start),
+                    None => return plain,
+                }
+            }
+            Error::InvalidIntegerDigit { .. } => {
+                let start = number_start(&chars, at);
+                (integer_found(&found(start)), start)
+            }
+            Error::IntegerOutOfBounds => {
+                let start = number_start(&chars, at);
+                let t = found(start);
+                let what = if t.starts_with('-') {
+                    format!("expected an integer >= 0, found {t}")
+                } else {
+                    format!("integer too large for this field, found {t}")
+                };
+                (what, start)
+            }
+            Error::ExpectedOption => {
+                let t = found(value);
+                let inner = if t.chars().count() <= 40 {
+                    t
+                } else {
+                    "…".into()
+                };
+                (
+                    format!("expected `Some({inner})` or `None`: this field is optional"),
+                    value,
+                )
+            }
+            Error::ExpectedInteger => expected("an integer"),
+            Error::ExpectedFloat => expected("a number"),
+            Error::ExpectedBoolean => expected("`true` or `false`"),
+            Error::ExpectedString => expected("a string in double quotes"),
+            Error::ExpectedArray => expected("a list `[…]`"),
+            _ => return plain,
+        };
+        let (line, column) = line_col(&chars, start);
+        Syntax {
+            line,
+            column,
+            message: format!("{explained} (ron: {})", plain.message),
+        }
+    }
+}
+
+/// The first index at or after `i` that is not white space.
+fn skip_blank(chars: &[char], mut i: usize) -> usize {
+    while chars.get(i).is_some_and(|c| c.is_whitespace()) {
+        i += 1;
+    }
+    i
+}
+
+/// The 1-based line and column (in characters) of index `i`.
+fn line_col(chars: &[char], i: usize) -> (usize, usize) {
+    let before = &chars[..i.min(chars.len())];
+    let line = 1 + before.iter().filter(|&&c| c == '\n').count();
+    let column = 1 + before.iter().rev().take_while(|&&c| c != '\n').count();
+    (line, column)
+}
+
+/// The index into `text.chars()` of 1-based `line` and `column` (ron counts characters), or
+/// `None` when the position is not in the text (ron may point past its end).
+fn char_index(text: &str, line: usize, column: usize) -> Option<usize> {
+    let mut i = 0;
+    for (n, row) in text.split('\n').enumerate() {
+        let len = row.chars().count();
+        if n + 1 == line {
+            return (column >= 1 && column <= len).then(|| i + column - 1);
+        }
+        i += len + 1;
+    }
+    None
+}
+
+/// A character of a number as written (digits, sign, point, exponent, radix letters, `_`).
+fn numeric(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '+' | '-')
+}
+
+/// Where the number that position `at` is inside of begins (its sign included).
+fn number_start(chars: &[char], at: usize) -> usize {
+    let mut i = at;
+    while i > 0 && (chars[i - 1].is_ascii_digit() || matches!(chars[i - 1], '_' | '+' | '-')) {
+        i -= 1;
+    }
+    i
+}
+
+/// The start of the integer ron read just before `at` (digits, maybe a sign, not part of a
+/// name or another number), or `None`.
+fn integer_before(chars: &[char], at: usize) -> Option<usize> {
+    let start = number_start(chars, at);
+    let digits = chars[start..at].iter().any(char::is_ascii_digit);
+    let clean = start == 0 || !(chars[start - 1].is_alphanumeric() || chars[start - 1] == '.');
+    (digits && clean).then_some(start)
+}
+
+/// "expected an integer, found 16.0", with the integer to write when the number is one.
+fn integer_found(t: &str) -> String {
+    match t.parse::<f64>() {
+        Ok(x) if x.fract() == 0.0 && x.abs() < 1e15 => {
+            format!("expected an integer, found {t} (write {x:.0})")
+        }
+        _ => format!("expected an integer, found {t}"),
+    }
+}
+
+/// The token that starts at `i`, as written: a string literal, a name with its parenthesised
+/// contents, a parenthesised or bracketed group, a number, or one character; shortened past 60
+/// characters.
+fn token(chars: &[char], i: usize) -> String {
+    let Some(&c) = chars.get(i) else {
+        return "the end of the text".into();
+    };
+    let mut end = i + 1;
+    let group = |open: usize| -> usize {
+        // Balanced parentheses and brackets from `open`, skipping strings.
+        let mut depth = 0i32;
+        let mut j = open;
+        let mut quoted = false;
+        while let Some(&c) = chars.get(j) {
+            match c {
+                '"' => quoted = !quoted,
+                '\\' if quoted => j += 1,
+                '(' | '[' if !quoted => depth += 1,
+                ')' | ']' if !quoted => {
+                    depth -= 1;
+                    if depth == 0 {
+                        return j + 1;
+                    }
+                }
+                _ => {}
+            }
+            j += 1;
+        }
+        j
+    };
+    if c == '"' {
+        end = i + 1;
+        while let Some(&d) = chars.get(end) {
+            end += 1;
+            if d == '\\' {
+                end += 1;
+            } else if d == '"' {
+                break;
+            }
+        }
+    } else if c == '(' || c == '[' {
+        end = group(i);
+    } else if c.is_alphabetic() || c == '_' {
+        while chars
+            .get(end)
+            .is_some_and(|&d| d.is_alphanumeric() || d == '_')
+        {
+            end += 1;
+        }
+        let mut k = end;
+        while chars.get(k).is_some_and(|d| d.is_whitespace()) {
+            k += 1;
+        }
+        if chars.get(k) == Some(&'(') {
+            end = group(k);
+        }
+    } else if numeric(c) {
+        while chars.get(end).is_some_and(|&d| numeric(d)) {
+            end += 1;
+        }
+    }
+    let end = end.min(chars.len());
+    let t: String = chars[i..end].iter().collect();
+    if t.chars().count() > 60 {
+        let head: String = t.chars().take(57).collect();
+        format!("{head}…")
+    } else {
+        t
+    }
 }
 
 /// A tokenised RON text with each value's position by path.
@@ -501,6 +705,123 @@ mod tests {
                 assert_eq!(FieldMap::locate_in(text, p), map.locate(p), "{p}");
             }
         }
+    }
+
+    /// A small RON schema: an integer, an optional enum, an optional struct, a number, a
+    /// list and a flag.
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Schema {
+        nx: u32,
+        #[serde(default)]
+        orientation: Option<Orientation>,
+        #[serde(default)]
+        placement: Option<Grain>,
+        #[serde(default)]
+        diameter: f64,
+        #[serde(default)]
+        list: Vec<u32>,
+        #[serde(default)]
+        mobile: bool,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    enum Orientation {
+        PlusY,
+        MinusY,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Grain {
+        grain_diameter: f64,
+    }
+
+    fn syntax(text: &str) -> super::Syntax {
+        super::parse::<Schema>(text).unwrap_err()
+    }
+
+    /// Pins issue 17's messages: `nx: 16.0` where an integer is expected read "expected comma",
+    /// and `orientation: MinusY` where an `Option` is expected "Expected option". Each now says
+    /// what is wrong, from the text at the error, with ron's message kept; a number is located
+    /// at its first character.
+    #[test]
+    fn cryptic_messages_say_what_is_wrong() {
+        let e = syntax("(nx: 16.0)");
+        assert_eq!(
+            e.message,
+            "expected an integer, found 16.0 (write 16) (ron: Expected comma)"
+        );
+        assert_eq!((e.line, e.column), (1, 6));
+        let e = syntax("(\n  orientation: Some(PlusY),\n  nx: 2.5,\n)");
+        assert_eq!(
+            e.message,
+            "expected an integer, found 2.5 (ron: Expected comma)"
+        );
+        assert_eq!((e.line, e.column), (3, 7));
+        let e = syntax("(nx: 1e3)");
+        assert!(
+            e.message
+                .starts_with("expected an integer, found 1e3 (write 1000) (ron: "),
+            "{e}"
+        );
+        let e = syntax("(nx: 1, orientation: MinusY)");
+        assert_eq!(
+            e.message,
+            "expected `Some(MinusY)` or `None`: this field is optional (ron: Expected option)"
+        );
+        assert_eq!((e.line, e.column), (1, 22));
+        let e = syntax("(nx: 1, placement: (grain_diameter: 0.008))");
+        assert!(
+            e.message.starts_with(
+                "expected `Some((grain_diameter: 0.008))` or `None`: this field is optional"
+            ),
+            "{e}"
+        );
+        let e = syntax("(nx: -3)");
+        assert_eq!(
+            e.message,
+            "expected an integer >= 0, found -3 (ron: Integer is out of bounds)"
+        );
+        assert_eq!(e.column, 6);
+        assert!(
+            syntax("(nx: 99999999999)")
+                .message
+                .starts_with("integer too large for this field, found 99999999999")
+        );
+        let e = syntax("(nx: 1, diameter: \"8 mm\")");
+        assert_eq!(
+            e.message,
+            "expected a number, found \"8 mm\" (ron: Expected float)"
+        );
+        assert!(
+            syntax("(nx: \"a\")")
+                .message
+                .starts_with("expected an integer, found \"a\"")
+        );
+        assert!(
+            syntax("(nx: 1, mobile: 1)")
+                .message
+                .starts_with("expected `true` or `false`, found 1")
+        );
+        assert!(
+            syntax("(nx: 1, list: 3)")
+                .message
+                .starts_with("expected a list `[…]`, found 3")
+        );
+        // Messages that already say what is wrong are ron's, unchanged.
+        let e = syntax("(nx: 1, orientation: Some(Minus))");
+        assert!(
+            e.message.starts_with("Unexpected variant named `Minus`"),
+            "{e}"
+        );
+        let e = syntax("(nx: 1 orientation: None)");
+        assert_eq!(e.message, "Expected comma");
+        // A float field given a float with a stray point is not taken for an integer.
+        let e = super::parse::<Grain>("(grain_diameter: 0.008.1)").unwrap_err();
+        assert!(!e.message.contains("integer"), "{e}");
     }
 
     const SCENARIO: &str = "(\n    name: \"s\",\n    studies: [\n        Theory((name: \"t\", lambdas: [1.0])),\n        Threshold((name: \"u\", tolerance: 1e-3)),\n    ],\n)\n";

@@ -30,8 +30,16 @@ fn syntax_errors_give_file_line_column_and_field() {
     for (name, line, column_at_least, needle) in [
         ("unknown_field.ron", 3, 30, "diamter"),
         ("missing_field.ron", 3, 20, "ny"),
-        ("missing_comma.ron", 3, 20, ""),
-        ("wrong_type.ron", 3, 40, ""),
+        ("missing_comma.ron", 3, 20, "Expected comma"),
+        ("wrong_type.ron", 3, 40, "expected a number, found \"8 mm\""),
+        // Issue 17: these read "Expected comma" and "Expected option" alone.
+        ("float_count.ron", 3, 34, "expected an integer, found 16.0"),
+        (
+            "bare_option.ron",
+            4,
+            58,
+            "expected `Some(MinusY)` or `None`: this field is optional",
+        ),
     ] {
         let (e, msg) = fails(name);
         match e {
