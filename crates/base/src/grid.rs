@@ -277,6 +277,36 @@ impl Grid {
         count
     }
 
+    /// Calls `visit` for every non-empty cell with its points (ascending) and the number of
+    /// points in the 3 × 3 × 3 cells around it (itself included, clipped at the grid's faces).
+    /// A query of reach at most [`Grid::cell`] from a point of the cell spans at most those cells
+    /// (up to rounding at a cell face), so this bounds the work of one such query a point from the
+    /// cell starts alone — one subtraction a row of cells, no point read — and a search can be
+    /// refused before it runs.
+    pub fn neighbourhoods(&self, mut visit: impl FnMut(&[u32], usize)) {
+        let [nx, ny, nz] = self.dims;
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let c = (z * ny + y) * nx + x;
+                    let (from, to) = (self.start[c] as usize, self.start[c + 1] as usize);
+                    if from == to {
+                        continue;
+                    }
+                    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
+                    let mut around = 0;
+                    for k in z.saturating_sub(1)..=(z + 1).min(nz - 1) {
+                        for j in y.saturating_sub(1)..=(y + 1).min(ny - 1) {
+                            let row = (k * ny + j) * nx;
+                            around += (self.start[row + x1 + 1] - self.start[row + x0]) as usize;
+                        }
+                    }
+                    visit(&self.items[from..to], around);
+                }
+            }
+        }
+    }
+
     /// Heap bytes held by the grid.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.items.capacity() + self.cell_of.capacity())
@@ -391,6 +421,21 @@ mod tests {
         g.query(DVec3::new(0.5, 0.5, 10.0), 0.1, |_| visited += 1);
         assert_eq!(visited, 0);
         assert_eq!(g.query_count(DVec3::new(0.5, 0.5, 10.0), 0.1), 0);
+        // A query of reach below the cell edge visits at most the points of the cells around.
+        let mut around = vec![0; pts.len()];
+        let mut seen = 0;
+        g.neighbourhoods(|points, n| {
+            for &i in points {
+                around[i as usize] = n;
+                seen += 1;
+            }
+        });
+        assert_eq!(seen, pts.len());
+        for (i, &p) in pts.iter().enumerate() {
+            for f in [0.3, 0.999] {
+                assert!(g.query_count(p, f * g.cell()) <= around[i], "{i} {f}");
+            }
+        }
         // `query_count` is the number of points `query` visits, for any query.
         for _ in 0..200 {
             let p = DVec3::new(

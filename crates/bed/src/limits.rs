@@ -32,22 +32,24 @@ pub const MIN_GRAIN_RATIO: f64 = 0.01;
 /// See [`MIN_GRAIN_RATIO`].
 pub const MAX_GRAIN_RATIO: f64 = 100.0;
 
-/// Largest number of sphere visits the overlap check may make (each sphere visits the points of
-/// the grid cells around it; counted exactly from the grid before the check runs). A layer visits
-/// ~10 a sphere (10⁷ for 10⁶ spheres, 2 × 10⁹ at [`crate::MAX_SPHERES`]); measured at ~3 ns a
-/// visit (a 10⁶-sphere layer with one sphere 30 times larger: 4.2 × 10⁹ visits, 12 s), so the
-/// limit is ~30 s. A bed beyond it has spheres much smaller than the largest or clusters far
+/// Largest number of sphere visits the overlap check may make, bounded before it runs from the
+/// grid's cell counts (each sphere's query spans at most the 27 cells around its own). A layer
+/// bounds ~10 a sphere (10⁷ for 10⁶ spheres, 2 × 10⁹ at [`crate::MAX_SPHERES`]). Measured on a
+/// 10⁶-sphere layer with one sphere 10, 30 and 100 times larger: 1.0 × 10⁹ (1.8 s),
+/// 8.9 × 10⁹ (12 s) and 8.9 × 10¹⁰ (190 s before this limit, now refused): ~1.4 ns a visit, so
+/// the limit is ~15 s. A bed beyond it has spheres much smaller than the largest or clusters far
 /// apart (the grid has at most 2n + 64 cells spread over the whole bed).
 pub const MAX_OVERLAP_VISITS: u128 = 10_000_000_000;
 
-/// Largest amount of work the pocket search may do, in sphere visits: listing the neighbours
-/// within a grain diameter, then for each sphere every pair of its neighbours, each with the
-/// spheres its blocking check can visit (an upper bound, counted from the grid before the work).
-/// Measured: a layer and an equal grain cost ~800 a sphere (8 × 10⁹ and 39 s at
-/// [`crate::MAX_PLACED_SPHERES`]); a grain 5 times the spheres on a 100 × 100 layer 6 × 10⁹ (7 s);
-/// 1–5 ns a visit, so the limit is ~10–60 s. The cost grows as ~(1 + grain / sphere)⁵ and ~3
-/// times faster on stacks (three-dimensional neighbourhoods): a grain 10 times the spheres on
-/// a 100 × 100 layer (161 s before this limit) is refused.
+/// Largest amount of work the pocket search may do, in sphere visits, bounded before it runs
+/// from the grid's cell counts: listing the neighbours within a grain diameter, then for each
+/// sphere every pair of its neighbours, each with the spheres its blocking check can visit.
+/// Measured: a layer and an equal grain bound ~800 a sphere (8 × 10⁸ and 4 s for 10⁶ spheres,
+/// 8 × 10⁹ and 39 s at [`crate::MAX_PLACED_SPHERES`]); a grain 5 times the spheres on a
+/// 100 × 100 layer 6 × 10⁹ (7 s); an FCC stack of three 300 × 300 layers 5 × 10⁹ (10 s): 1–5 ns
+/// a visit, so the limit is ~10–50 s. The bound grows as ~(1 + grain / sphere)⁵ and ~20 times
+/// faster a sphere on stacks (three-dimensional neighbourhoods): a grain 10 times the spheres on
+/// a 100 × 100 layer (2.2 × 10¹¹, 161 s before this limit) is refused.
 pub const MAX_POCKET_VISITS: u128 = 10_000_000_000;
 
 /// Most triangles (and vertices) a `TriMesh` wall may have: parry3d builds its own index over
@@ -60,7 +62,8 @@ const WITHIN_BOX: &str = "finite, each component within ±1e6 m (MAX_COORDINATE)
 
 /// A position must be finite and within ±[`MAX_COORDINATE`] in every component.
 pub(crate) fn coordinate(field: impl FnOnce() -> String, v: DVec3) -> Result<DVec3> {
-    if v.is_finite() && v.abs().max_element() <= MAX_COORDINATE {
+    // NaN compares false and ±∞ is beyond the bound: one comparison checks both.
+    if v.abs().cmple(DVec3::splat(MAX_COORDINATE)).all() {
         Ok(v)
     } else {
         Err(BedError::BadVector {

@@ -32,11 +32,11 @@ pub(crate) fn check_overlaps(bed: &Bed) -> Result<()> {
         || "pieces".into(),
         "the neighbour grid of the overlap check (16 bytes a sphere)",
     )?;
-    // The visits the check will make, counted first: spheres far smaller than the largest, or
-    // clusters far apart, crowd the grid's cells (it has at most 2n + 64 of them).
-    let visits: u128 = (0..n)
-        .map(|i| grid.query_count(centre(i), radius(i) + rmax) as u128)
-        .sum();
+    // The visits the check will make, bounded first from the cell counts (each query's reach,
+    // rᵢ + rmax, is at most the cell edge, 2 rmax or more): spheres far smaller than the largest,
+    // or clusters far apart, crowd the grid's cells (it has at most 2n + 64 of them).
+    let mut visits: u128 = 0;
+    grid.neighbourhoods(|points, around| visits += (points.len() * around) as u128);
     if visits > MAX_OVERLAP_VISITS {
         return Err(BedError::TooMany {
             field: "pieces".into(),

@@ -203,26 +203,24 @@ impl<'a> Surface<'a> {
         self.bed.sphere(i).0
     }
 
-    /// Refuses a search that would visit more than [`MAX_POCKET_VISITS`] spheres, counted from
-    /// the grid before the work is done: without the neighbour lists (`offsets` `None`), the
-    /// visits that list them; with them, those plus, for every pair of a sphere's neighbours, the
-    /// spheres its blocking check can visit (the resting centre is within r₁ + rᵢ of the sphere,
-    /// so a query of twice the blocking reach around the sphere holds them all).
+    /// Refuses a search that would visit more than [`MAX_POCKET_VISITS`] spheres, bounded from
+    /// the grid's cell counts before the work is done: without the neighbour lists (`offsets`
+    /// `None`), the visits that list them; with them, those plus, for every pair of a sphere's
+    /// neighbours, the spheres its blocking check can visit. Both reaches, rᵢ + rmax + D and
+    /// (the resting centre being within r₁ + rᵢ of the sphere) 2 (r₁ + rmax), are at most the
+    /// cell edge 2 rmax + D, so each query spans at most the 27 cells around the sphere's.
     fn check_work(&self, field: &str, offsets: Option<&[usize]>) -> Result<()> {
-        let d = 2.0 * self.r1;
-        let block = 2.0 * (self.r1 + self.rmax);
         let mut visits: u128 = 0;
-        for i in 0..self.nf {
-            let (ci, ri) = (self.centre(i), self.radius(i));
-            visits += self.grid.query_count(ci, ri + self.rmax + d) as u128;
-            if let Some(o) = offsets {
-                let k = (o[i + 1] - o[i]) as u128;
-                let pairs = k * k.saturating_sub(1) / 2;
-                if pairs > 0 {
-                    visits += pairs * (1 + self.grid.query_count(ci, block) as u128);
+        self.grid.neighbourhoods(|points, around| {
+            for &i in points.iter().filter(|&&i| (i as usize) < self.nf) {
+                let i = i as usize;
+                visits += around as u128;
+                if let Some(o) = offsets {
+                    let k = (o[i + 1] - o[i]) as u128;
+                    visits += k * k.saturating_sub(1) / 2 * (1 + around as u128);
                 }
             }
-        }
+        });
         if visits <= MAX_POCKET_VISITS {
             return Ok(());
         }
