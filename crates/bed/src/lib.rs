@@ -9,7 +9,11 @@
 //! names, and — with a placement — every [`Pocket`] for that grain, the chosen one, the flow, the
 //! downstream pivot and the [chain](Placement::chain) of pockets downstream. Building checks that
 //! no spheres overlap, no sphere penetrates a wall, the grain is supported and clear of the
-//! walls, and the bed is long enough for the displacement asked for.
+//! walls, and the bed is long enough for the displacement asked for. Every input is bounded
+//! ([`MAX_COORDINATE`], [`MAX_DIAMETER_RATIO`], [`MIN_GRAIN_RATIO`]…[`MAX_GRAIN_RATIO`], the
+//! sphere caps and the work limits of the searches), each checked before the work it guards, and
+//! memory the machine cannot give is an error, so a bad bed is refused at once, at its field's
+//! line and column.
 //!
 //! This crate does not depend on the pivot model: a [`Placement`] hands over plain data (support
 //! centres and radii, resting centre, downstream pair) for the runner to pass on.
