@@ -9,9 +9,10 @@ use std::path::Path;
 use crate::bed::{Bed, PieceSpan, Spheres};
 use crate::error::{BedError, Result};
 use crate::generate::generate;
+use crate::limits::{MAX_DIAMETER_RATIO, unit_hint};
 use crate::overlap::{check_overlaps, check_walls};
 use crate::spec::{BedSpec, PieceKind, SphereSpec};
-use crate::validate::{count, material_name, validate_piece};
+use crate::validate::{count, diameter_range, material_name, validate_piece};
 use crate::walls::build_wall;
 
 /// Largest number of spheres in a bed (fixed and mobile together), checked before anything is
@@ -20,6 +21,14 @@ use crate::walls::build_wall;
 /// a typo (`nx: 60000, ny: 60000`) rather than an attempt to allocate ~120 GB. It also keeps
 /// every index of the neighbour grids (≤ 2n + 64 cells, stored as `u32`) far inside `u32`.
 pub const MAX_SPHERES: usize = 200_000_000;
+
+/// Largest number of spheres in a bed whose specification places a grain (fixed and mobile
+/// together). Listing the pockets costs far more than the spheres: measured on a hexagonal layer,
+/// the build with a placement peaks at ~400 bytes a sphere (two 152-byte pockets a sphere, the
+/// neighbour lists and grids) and takes ~3.3 s a million spheres on the project's machine, so
+/// [`MAX_SPHERES`] would need ~80 GB and a quarter of an hour. 10⁷ spheres peak at ~4 GB and
+/// take ~40 s: a bed that large is refused by counting, before anything is allocated.
+pub const MAX_PLACED_SPHERES: usize = 10_000_000;
 
 /// Reads, parses, builds and validates a bed file. Relative CSV paths are relative to the
 /// file's directory; semantic errors are prefixed with the file name.
@@ -56,7 +65,9 @@ impl BedSpec {
         let (fixed, mobile, pieces) = self.generate_pieces(&lists, &mut materials)?;
         let mut walls = Vec::with_capacity(self.walls.len());
         for (i, w) in self.walls.iter().enumerate() {
-            walls.push(build_wall(w, i, &mut |name: &str| materials.intern(name))?);
+            walls.push(build_wall(w, i, &mut |name: &str, field: &str| {
+                materials.intern(name, field)
+            })?);
         }
         let mut bed = Bed {
             fixed,
@@ -81,11 +92,24 @@ impl BedSpec {
     /// The spheres of each CSV piece, read from `base_dir`; `None` for the other pieces.
     fn read_csv_pieces(&self, base_dir: &Path) -> Result<Vec<Option<Vec<SphereSpec>>>> {
         let mut lists: Vec<Option<Vec<SphereSpec>>> = Vec::with_capacity(self.pieces.len());
-        for piece in &self.pieces {
+        for (i, piece) in self.pieces.iter().enumerate() {
             lists.push(match &piece.kind {
                 PieceKind::Csv { path } => {
                     let full = base_dir.join(path);
-                    Some(crate::csv::read_spheres(&full)?)
+                    // Out of memory and a file that cannot be read are named by the piece's
+                    // `path`, so they point into the RON; a bad line points into the CSV.
+                    Some(crate::csv::read_spheres(&full).map_err(|e| match e {
+                        BedError::OutOfMemory { field, what, bytes } => BedError::OutOfMemory {
+                            field: format!("pieces[{i}].kind.Csv.path ({field})"),
+                            what,
+                            bytes,
+                        },
+                        e @ BedError::Io { .. } => BedError::Field {
+                            field: format!("pieces[{i}].kind.Csv.path"),
+                            source: Box::new(e),
+                        },
+                        other => other,
+                    })?)
                 }
                 _ => None,
             });
@@ -93,13 +117,20 @@ impl BedSpec {
         Ok(lists)
     }
 
-    /// Checks every piece, the total number of spheres against [`MAX_SPHERES`] (before anything
-    /// is allocated) and every piece's material name.
+    /// Checks every piece, the total number of spheres against [`MAX_SPHERES`] (or
+    /// [`MAX_PLACED_SPHERES`] with a placement; before anything is allocated) and every piece's
+    /// material name.
     fn validate_pieces(&self, lists: &[Option<Vec<SphereSpec>>]) -> Result<()> {
+        let placed = self.placement.is_some();
+        let max = if placed {
+            MAX_PLACED_SPHERES
+        } else {
+            MAX_SPHERES
+        };
         let mut total: u128 = 0;
         for (i, piece) in self.pieces.iter().enumerate() {
             total += validate_piece(piece, lists[i].as_deref(), i)?;
-            if total > MAX_SPHERES as u128 {
+            if total > max as u128 {
                 let field = match &piece.kind {
                     PieceKind::HexLayer { .. } => {
                         format!("pieces[{i}].kind.HexLayer (nx × ny × layers)")
@@ -109,20 +140,58 @@ impl BedSpec {
                 };
                 return Err(BedError::TooMany {
                     field,
-                    what: if i == 0 {
-                        "spheres"
-                    } else {
-                        "spheres (with the pieces before it)"
+                    what: match (i, placed) {
+                        (0, false) => "spheres",
+                        (_, false) => "spheres (with the pieces before it)",
+                        (0, true) => {
+                            "spheres in a bed with a placement (the pocket search needs ~400 bytes a sphere)"
+                        }
+                        (_, true) => {
+                            "spheres with the pieces before it, in a bed with a placement (the pocket search needs ~400 bytes a sphere)"
+                        }
                     },
                     count: total,
-                    max: MAX_SPHERES as u128,
+                    max: max as u128,
                 });
             }
         }
         for (i, piece) in self.pieces.iter().enumerate() {
             material_name(|| format!("pieces[{i}].material"), &piece.material)?;
         }
-        Ok(())
+        self.check_diameter_ratio(lists)
+    }
+
+    /// The largest diameter any piece can generate must be at most [`MAX_DIAMETER_RATIO`] × the
+    /// smallest: the overlap check's and pocket search's grids are sized for the largest sphere,
+    /// so far smaller spheres crowd their cells (`limits.rs` has the measured cost).
+    fn check_diameter_ratio(&self, lists: &[Option<Vec<SphereSpec>>]) -> Result<()> {
+        let mut smallest: Option<(f64, String)> = None;
+        let mut largest: Option<(f64, String)> = None;
+        for (i, piece) in self.pieces.iter().enumerate() {
+            if let Some([lo, hi]) = diameter_range(piece, lists[i].as_deref(), i) {
+                if smallest.as_ref().is_none_or(|s| lo.0 < s.0) {
+                    smallest = Some(lo);
+                }
+                if largest.as_ref().is_none_or(|l| hi.0 > l.0) {
+                    largest = Some(hi);
+                }
+            }
+        }
+        let (Some((min, min_field)), Some((max, field))) = (smallest, largest) else {
+            return Ok(());
+        };
+        let bound = MAX_DIAMETER_RATIO * min;
+        if max <= bound {
+            return Ok(());
+        }
+        Err(BedError::OutOfRange {
+            field,
+            value: max,
+            valid: format!(
+                "<= {MAX_DIAMETER_RATIO} × the smallest sphere diameter of the bed ({min:?} m at {min_field}) = {bound:?} m (MAX_DIAMETER_RATIO: the neighbour grids are sized for the largest sphere, so far smaller ones crowd their cells){}",
+                unit_hint(max, (min, bound))
+            ),
+        })
     }
 
     /// Lays out every piece into the fixed or the mobile spheres, interning materials in piece
@@ -141,11 +210,13 @@ impl BedSpec {
                 n_fixed += n;
             }
         }
-        let mut fixed = Spheres::try_with_capacity(n_fixed)?;
-        let mut mobile = Spheres::try_with_capacity(n_mobile)?;
+        let mut fixed =
+            Spheres::try_with_capacity(n_fixed, "pieces", "the fixed spheres (34 bytes each)")?;
+        let mut mobile =
+            Spheres::try_with_capacity(n_mobile, "pieces", "the mobile spheres (34 bytes each)")?;
         let mut pieces = Vec::with_capacity(self.pieces.len());
         for (i, piece) in self.pieces.iter().enumerate() {
-            let material = materials.intern(&piece.material)?;
+            let material = materials.intern(&piece.material, &format!("pieces[{i}].material"))?;
             let out = if piece.mobile {
                 &mut mobile
             } else {
@@ -174,15 +245,16 @@ struct Materials {
 }
 
 impl Materials {
-    /// The index of `name`, added if new; an error past `u16::MAX + 1` names.
-    fn intern(&mut self, name: &str) -> Result<u16> {
+    /// The index of `name`, added if new; an error past `u16::MAX + 1` names, naming `field`
+    /// (where the name is written).
+    fn intern(&mut self, name: &str, field: &str) -> Result<u16> {
         let materials = &mut self.names;
         if let Some(i) = materials.iter().position(|m| m == name) {
             return Ok(i as u16);
         }
         if materials.len() > u16::MAX as usize {
             return Err(BedError::TooMany {
-                field: format!("material {name:?}"),
+                field: format!("{field} ({name:?})"),
                 what: "materials",
                 count: materials.len() as u128 + 1,
                 max: u16::MAX as u128 + 1,

@@ -6,7 +6,8 @@ use glam::DVec3;
 
 use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
-use crate::grid::Grid;
+use crate::grid::try_grid;
+use crate::limits::MAX_OVERLAP_VISITS;
 
 /// Two spheres (or a sphere and a wall) may interpenetrate by this fraction of the sum of radii
 /// (resp. the radius) without being reported: touching spheres of a lattice computed in floating
@@ -24,7 +25,26 @@ pub(crate) fn check_overlaps(bed: &Bed) -> Result<()> {
     let centre = |i: usize| bed.sphere(i).0;
     let radius = |i: usize| bed.sphere(i).1;
     let rmax = bed.max_radius();
-    let grid = Grid::new(n, centre, 2.0 * rmax);
+    let grid = try_grid(
+        n,
+        centre,
+        2.0 * rmax,
+        || "pieces".into(),
+        "the neighbour grid of the overlap check (16 bytes a sphere)",
+    )?;
+    // The visits the check will make, bounded first from the cell counts (each query's reach,
+    // rᵢ + rmax, is at most the cell edge, 2 rmax or more): spheres far smaller than the largest,
+    // or clusters far apart, crowd the grid's cells (it has at most 2n + 64 of them).
+    let mut visits: u128 = 0;
+    grid.neighbourhoods(|points, around| visits += (points.len() * around) as u128);
+    if visits > MAX_OVERLAP_VISITS {
+        return Err(BedError::TooMany {
+            field: "pieces".into(),
+            what: "sphere visits for the overlap check (MAX_OVERLAP_VISITS: its grid, sized for the largest sphere and at most 2n + 64 cells over the whole bed, is crowded by spheres far smaller than the largest or by clusters far apart)",
+            count: visits,
+            max: MAX_OVERLAP_VISITS,
+        });
+    }
     let mut worst: Option<(usize, usize, f64, f64, f64)> = None;
     let mut pairs = 0usize;
     for i in 0..n {
