@@ -170,6 +170,39 @@ pub struct Kinematics {
     pub inv_mass2: f64,
 }
 
+/// The masses of a pair as the dashpots see them: the contact's effective mass and whether the
+/// partner is fixed. All contacts of one body with the fixed bed share them, so a law's
+/// coefficients that depend on nothing else ([`crate::ContactLaw::coefficients`]) are worked out
+/// once for all of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairMasses {
+    /// m* = m1 m2/(m1 + m2), or the mobile body's mass against a fixed one (kg).
+    pub effective_mass: f64,
+    /// Whether body 2 is fixed.
+    pub partner_fixed: bool,
+}
+
+impl PairMasses {
+    /// The masses of a contact.
+    #[inline(always)]
+    pub fn of(kin: &Kinematics) -> Self {
+        Self {
+            effective_mass: kin.effective_mass,
+            partner_fixed: kin.partner_fixed(),
+        }
+    }
+
+    /// A mobile body of inverse mass `inv_mass` (1/kg) against a fixed partner: the same numbers
+    /// as [`PairMasses::of`] a [`Kinematics::sphere_fixed`] contact.
+    #[inline(always)]
+    pub fn against_fixed(inv_mass: f64) -> Self {
+        Self {
+            effective_mass: 1.0 / inv_mass,
+            partner_fixed: true,
+        }
+    }
+}
+
 /// Where two spheres touch: the overlap and the unit normal, the part of a contact that needs a
 /// square root and a division.
 ///

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, PairMasses};
 use crate::normal::{HertzNormal, LinearNormal, NormalForce, NormalModel};
 use crate::rolling::{EpsdRolling, NoRolling, RollingModel};
 use crate::tangential::{LinearTangential, MindlinTangential, NoFriction, TangentialModel};
@@ -63,6 +63,8 @@ pub struct ContactOutput {
     pub torque2: DVec3,
     /// The normal law's output (total and elastic normal force, stiffness).
     pub normal: NormalForce,
+    /// The tangential force on body 1 (N), dashpot included: `force` less the normal part.
+    pub tangential: DVec3,
     /// Whether the Coulomb slider slips.
     pub sliding: bool,
     /// Whether rolling resistance is fully mobilised.
@@ -110,10 +112,32 @@ pub trait ContactLaw: Clone + std::fmt::Debug + Send + Sync + 'static {
     type State: Copy + Default + std::fmt::Debug + PartialEq + Send + Sync + 'static;
     /// Whether any axis keeps history, so engines can skip the bookkeeping for memoryless laws.
     const HAS_HISTORY: bool = std::mem::size_of::<Self::State>() != 0;
+    /// Coefficients that depend only on the pair's masses (the linear laws' dashpot
+    /// coefficients, a square root each): an engine works them out once for all contacts of one
+    /// kind — a body against the fixed bed — with [`ContactLaw::coefficients`] and evaluates each
+    /// contact with [`ContactLaw::evaluate_with`], to the same numbers as [`ContactLaw::evaluate`].
+    type Coefficients: Copy + std::fmt::Debug + Send + Sync + 'static;
     /// A name for messages and reports, e.g. `linear+linear+none`.
     fn name(&self) -> String;
+    /// The coefficients of a pair with these masses.
+    fn coefficients(&self, masses: PairMasses) -> Self::Coefficients;
+    /// Evaluates the contact for a step of length `dt` (s) with the coefficients of its
+    /// [`PairMasses`], updating `state`.
+    fn evaluate_with(
+        &self,
+        kin: &Kinematics,
+        coefficients: &Self::Coefficients,
+        state: &mut Self::State,
+        dt: f64,
+    ) -> ContactOutput;
     /// Evaluates the contact for a step of length `dt` (s), updating `state`.
-    fn evaluate(&self, kin: &Kinematics, state: &mut Self::State, dt: f64) -> ContactOutput;
+    #[inline(always)]
+    fn evaluate(&self, kin: &Kinematics, state: &mut Self::State, dt: f64) -> ContactOutput {
+        let c = self.coefficients(PairMasses::of(kin));
+        self.evaluate_with(kin, &c, state, dt)
+    }
+    /// The friction coefficient μ of the Coulomb limit; `None` for a frictionless law.
+    fn friction(&self) -> Option<f64>;
     /// Elastic energy stored in the contact (J).
     fn stored_energy(&self, kin: &Kinematics, state: &Self::State) -> f64;
     /// Normal tangent stiffness at an overlap (N/m), for time-step estimates.
@@ -160,14 +184,35 @@ impl<N: NormalModel> Law<N, NoFriction, NoRolling> {
 
 impl<N: NormalModel, T: TangentialModel, R: RollingModel> ContactLaw for Law<N, T, R> {
     type State = (N::State, T::State, R::State);
+    type Coefficients = (N::Coefficients, T::Coefficients);
 
     fn name(&self) -> String {
         format!("{}+{}+{}", N::NAME, T::NAME, R::NAME)
     }
 
     #[inline(always)]
-    fn evaluate(&self, kin: &Kinematics, state: &mut Self::State, dt: f64) -> ContactOutput {
-        let normal = self.normal.force(kin, &mut state.0, dt);
+    fn coefficients(&self, masses: PairMasses) -> Self::Coefficients {
+        (
+            self.normal.coefficients(masses),
+            self.tangential.coefficients(masses),
+        )
+    }
+
+    fn friction(&self) -> Option<f64> {
+        self.tangential.friction()
+    }
+
+    #[inline(always)]
+    fn evaluate_with(
+        &self,
+        kin: &Kinematics,
+        coefficients: &Self::Coefficients,
+        state: &mut Self::State,
+        dt: f64,
+    ) -> ContactOutput {
+        let normal = self
+            .normal
+            .force_with(kin, &coefficients.0, &mut state.0, dt);
         let mut out = ContactOutput {
             force: normal.magnitude * kin.normal,
             viscous_force: (normal.magnitude - normal.elastic) * kin.normal,
@@ -178,8 +223,11 @@ impl<N: NormalModel, T: TangentialModel, R: RollingModel> ContactLaw for Law<N, 
         // The normal force acts along the branch vectors, so it has no torque; only the axes that
         // are on add any, and the "off" axes compile to nothing.
         if T::ACTIVE {
-            let t = self.tangential.force(kin, &normal, &mut state.1, dt);
+            let t = self
+                .tangential
+                .force_with(kin, &coefficients.1, &normal, &mut state.1, dt);
             out.force += t.force;
+            out.tangential = t.force;
             out.torque1 = kin.branch1.cross(t.force);
             out.torque2 = kin.branch2.cross(-t.force);
             out.sliding = t.sliding;

@@ -44,7 +44,7 @@ pub mod tangential;
 mod tension;
 
 pub use error::{ContactError, Result};
-pub use kinematics::{Body, Kinematics, Plane, Probe, Touch};
+pub use kinematics::{Body, Kinematics, PairMasses, Plane, Probe, Touch};
 pub use law::{
     ContactLaw, ContactOutput, Dissipation, HertzFrictionless, HertzMindlin, HertzMindlinEpsd, Law,
     LinearCoulomb, LinearCoulombEpsd, LinearFrictionless, StepModes,
@@ -57,8 +57,8 @@ pub use params::Elastic;
 pub use rolling::{EpsdRolling, NoRolling, RollingModel, RollingTorque};
 pub use spec::{LawSpec, LawVisitor, NormalSpec, RollingSpec, TangentialSpec};
 pub use tangential::{
-    LinearTangential, MindlinTangential, NoFriction, TangentialForce, TangentialModel,
-    rotate_history,
+    CapNormal, LinearTangential, MindlinTangential, NoFriction, Sliding, TangentialForce,
+    TangentialModel, rotate_history,
 };
 
 pub use glam;

@@ -1,7 +1,7 @@
 //! Normal force laws: the linear spring–dashpot and Hertz with viscoelastic damping.
 
 use crate::error::{Result, non_negative, positive};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, PairMasses};
 use crate::params;
 pub use crate::tension::Tension;
 
@@ -22,10 +22,28 @@ pub struct NormalForce {
 pub trait NormalModel: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// Per-contact state kept between steps; `()` when the law has none.
     type State: Copy + Default + std::fmt::Debug + PartialEq + Send + Sync + 'static;
+    /// Coefficients that depend only on the pair's masses (a dashpot coefficient), computed once
+    /// for many contacts of one kind; `()` when there are none.
+    type Coefficients: Copy + std::fmt::Debug + Send + Sync + 'static;
     /// Short name used in messages and specs.
     const NAME: &'static str;
+    /// The coefficients of a pair with these masses.
+    fn coefficients(&self, masses: PairMasses) -> Self::Coefficients;
+    /// Normal force for this step with the pair's coefficients (those of its
+    /// [`PairMasses`]); `dt` is the step over which the dissipation is counted.
+    fn force_with(
+        &self,
+        kin: &Kinematics,
+        coefficients: &Self::Coefficients,
+        state: &mut Self::State,
+        dt: f64,
+    ) -> NormalForce;
     /// Normal force for this step; `dt` is the step over which the dissipation is counted.
-    fn force(&self, kin: &Kinematics, state: &mut Self::State, dt: f64) -> NormalForce;
+    #[inline(always)]
+    fn force(&self, kin: &Kinematics, state: &mut Self::State, dt: f64) -> NormalForce {
+        let c = self.coefficients(PairMasses::of(kin));
+        self.force_with(kin, &c, state, dt)
+    }
     /// Elastic energy stored in the contact (J).
     fn stored_energy(&self, kin: &Kinematics, state: &Self::State) -> f64;
     /// Tangent stiffness at an overlap, for time-step estimates (N/m).
@@ -51,9 +69,15 @@ impl FixedPartnerMass {
     /// The mass that sets the critical damping of this contact (kg).
     #[inline(always)]
     pub fn dashpot_mass(self, kin: &Kinematics) -> f64 {
+        self.dashpot_mass_of(PairMasses::of(kin))
+    }
+
+    /// The mass that sets the critical damping of a pair with these masses (kg).
+    #[inline(always)]
+    pub fn dashpot_mass_of(self, masses: PairMasses) -> f64 {
         match self {
-            Self::Half if kin.partner_fixed() => 0.5 * kin.effective_mass,
-            _ => kin.effective_mass,
+            Self::Half if masses.partner_fixed => 0.5 * masses.effective_mass,
+            _ => masses.effective_mass,
         }
     }
 }
@@ -171,12 +195,19 @@ fn combine(elastic: f64, damping: f64, rate: f64, tension: Tension, dt: f64) -> 
 
 impl NormalModel for LinearNormal {
     type State = ();
+    /// The dashpot coefficient c = 2 β √(m_c k) (N s/m).
+    type Coefficients = f64;
     const NAME: &'static str = "linear";
 
     #[inline(always)]
-    fn force(&self, kin: &Kinematics, _state: &mut (), dt: f64) -> NormalForce {
+    fn coefficients(&self, masses: PairMasses) -> f64 {
+        self.damping_coefficient(self.fixed_partner_mass.dashpot_mass_of(masses))
+    }
+
+    #[inline(always)]
+    fn force_with(&self, kin: &Kinematics, c: &f64, _state: &mut (), dt: f64) -> NormalForce {
         let elastic = self.stiffness * kin.overlap;
-        let c = self.damping_coefficient(self.fixed_partner_mass.dashpot_mass(kin));
+        let c = *c;
         let (magnitude, dissipated) = combine(
             elastic,
             c * kin.overlap_rate,
@@ -277,10 +308,15 @@ impl HertzNormal {
 
 impl NormalModel for HertzNormal {
     type State = ();
+    /// None: the dashpot follows the overlap.
+    type Coefficients = ();
     const NAME: &'static str = "hertz";
 
     #[inline(always)]
-    fn force(&self, kin: &Kinematics, _state: &mut (), dt: f64) -> NormalForce {
+    fn coefficients(&self, _masses: PairMasses) {}
+
+    #[inline(always)]
+    fn force_with(&self, kin: &Kinematics, _: &(), _state: &mut (), dt: f64) -> NormalForce {
         let sqrt_rd = (kin.effective_radius * kin.overlap).sqrt();
         // K √δ = (4/3) E* √(R* δ): the secant stiffness, of which the tangent stiffness is 3/2.
         let secant = (4.0 / 3.0) * self.effective_modulus * sqrt_rd;

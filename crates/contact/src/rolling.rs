@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::error::{Result, non_negative, positive};
 use crate::kinematics::Kinematics;
 use crate::normal::NormalForce;
-use crate::tangential::SpringSlider;
+use crate::tangential::{Sliding, SpringSlider};
 
 /// What a rolling law returns for one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -150,7 +150,7 @@ impl RollingModel for EpsdRolling {
             damping,
             limit,
             // Ai et al. switch the rolling dashpot off while fully mobilised.
-            dashpot_while_sliding: false,
+            sliding: Sliding::NoDashpot,
         }
         .step(state, kin, rolling_rate(kin), dt);
         RollingTorque {

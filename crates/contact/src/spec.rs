@@ -10,7 +10,7 @@ use crate::params::{self, Elastic};
 #[cfg(feature = "serde")]
 use crate::rolling::EPSD_STIFFNESS_FACTOR_3D;
 use crate::rolling::{EpsdRolling, NoRolling};
-use crate::tangential::{LinearTangential, MindlinTangential, NoFriction};
+use crate::tangential::{CapNormal, LinearTangential, MindlinTangential, NoFriction, Sliding};
 
 /// The normal axis of a law specification.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,9 +62,21 @@ pub enum TangentialSpec {
         /// Shear dashpot critical ratio β_s, ≥ 0 (default 0).
         #[cfg_attr(feature = "serde", serde(default))]
         damping_ratio: f64,
-        /// Whether the shear dashpot acts while sliding (default true).
+        /// Whether the shear dashpot acts while sliding (default true): the older spelling of
+        /// `sliding` (`false` is `NoDashpot`).
         #[cfg_attr(feature = "serde", serde(default = "yes"))]
         dashpot_while_sliding: bool,
+        /// What the Coulomb limit caps while sliding: `FullDashpot` (PFC3D, the default),
+        /// `NoDashpot` (LIGGGHTS, YADE) or `CapSum` (LAMMPS); default from
+        /// `dashpot_while_sliding`.
+        #[cfg_attr(
+            feature = "serde",
+            serde(default, skip_serializing_if = "Option::is_none")
+        )]
+        sliding: Option<Sliding>,
+        /// The normal force of the Coulomb limit: `Spring` (the default) or `Total`.
+        #[cfg_attr(feature = "serde", serde(default))]
+        cap_normal: CapNormal,
         /// Dashpot mass against fixed bodies (default: the mobile body's mass).
         #[cfg_attr(feature = "serde", serde(default))]
         fixed_partner_mass: FixedPartnerMass,
@@ -76,10 +88,37 @@ pub enum TangentialSpec {
         /// Dashpot critical ratio β_t, ≥ 0 (default 0).
         #[cfg_attr(feature = "serde", serde(default))]
         damping_ratio: f64,
-        /// Whether the dashpot acts while sliding (default true).
+        /// Whether the dashpot acts while sliding (default true): the older spelling of
+        /// `sliding` (`false` is `NoDashpot`).
         #[cfg_attr(feature = "serde", serde(default = "yes"))]
         dashpot_while_sliding: bool,
+        /// What the Coulomb limit caps while sliding (default from `dashpot_while_sliding`).
+        #[cfg_attr(
+            feature = "serde",
+            serde(default, skip_serializing_if = "Option::is_none")
+        )]
+        sliding: Option<Sliding>,
+        /// The normal force of the Coulomb limit (default `Spring`).
+        #[cfg_attr(feature = "serde", serde(default))]
+        cap_normal: CapNormal,
     },
+}
+
+/// The sliding convention of a spec: `sliding` when given, else the older flag; a `false` flag
+/// with any `sliding` but `NoDashpot` is a contradiction.
+fn sliding_of(dashpot_while_sliding: bool, sliding: Option<Sliding>) -> Result<Sliding> {
+    match sliding {
+        None => Ok(Sliding::from_dashpot_flag(dashpot_while_sliding)),
+        Some(s) if dashpot_while_sliding || s == Sliding::NoDashpot => Ok(s),
+        Some(s) => Err(ContactError::OutOfRange {
+            parameter: "dashpot_while_sliding",
+            value: 0.0,
+            valid: match s {
+                Sliding::CapSum => "true (or left out) with sliding: CapSum",
+                _ => "true (or left out) with sliding: FullDashpot",
+            },
+        }),
+    }
 }
 
 #[cfg(feature = "serde")]
@@ -224,6 +263,8 @@ impl LawSpec {
                             friction,
                             damping_ratio,
                             dashpot_while_sliding,
+                            sliding,
+                            cap_normal,
                             fixed_partner_mass,
                         },
                         rolling,
@@ -234,6 +275,8 @@ impl LawSpec {
                             damping_ratio,
                             dashpot_while_sliding,
                         )?
+                        .with_sliding(sliding_of(dashpot_while_sliding, sliding)?)
+                        .with_cap_normal(cap_normal)
                         .with_fixed_partner_mass(fixed_partner_mass);
                         Ok(match rolling {
                             None => visitor.visit(Law::new(normal, t, NoRolling)),
@@ -263,6 +306,8 @@ impl LawSpec {
                             friction,
                             damping_ratio,
                             dashpot_while_sliding,
+                            sliding,
+                            cap_normal,
                         },
                         rolling,
                     ) => {
@@ -272,7 +317,9 @@ impl LawSpec {
                             friction,
                             damping_ratio,
                             dashpot_while_sliding,
-                        )?;
+                        )?
+                        .with_sliding(sliding_of(dashpot_while_sliding, sliding)?)
+                        .with_cap_normal(cap_normal);
                         Ok(match rolling {
                             None => visitor.visit(Law::new(normal, t, NoRolling)),
                             Some(r) => visitor.visit(Law::new(normal, t, r)),

@@ -3,7 +3,7 @@
 use glam::DVec3;
 
 use crate::error::{Result, non_negative, positive};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, PairMasses};
 use crate::normal::{FixedPartnerMass, NormalForce};
 
 /// What a tangential law returns for one step.
@@ -21,22 +21,104 @@ pub struct TangentialForce {
     pub viscous: DVec3,
 }
 
+/// What the Coulomb limit caps while a contact slides, and whether the shear dashpot acts then:
+/// the three conventions of the common codes (`docs/contact.md` sets them side by side).
+///
+/// With a dashpot of Table 1's size (β_s = 0.5) the choice matters: under [`Sliding::FullDashpot`]
+/// the tangential force while sliding is the capped spring *plus* the dashpot, and exceeds the
+/// Coulomb limit by c|v_t| — many times over at the start of a strong push.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Sliding {
+    /// The spring is capped at the limit and the dashpot acts in full (PFC3D's linear model with
+    /// the `dp_mode` shear bit clear; the project's reading of Table 1, and the default).
+    #[default]
+    FullDashpot,
+    /// The spring is capped and the dashpot is off while sliding (LIGGGHTS
+    /// `tangential_model_history.h`, YADE `Law2_ScGeom_ViscElPhys_Basic`; PFC3D with the shear
+    /// bit set): |F_t| equals the limit while sliding (the dashpot still acts while sticking).
+    NoDashpot,
+    /// Spring and dashpot are capped together (LAMMPS `pair gran/hooke/history`,
+    /// `gran/hertz/history`): the trial force −k u − c v_t is scaled back to the limit and the
+    /// spring set to what is left once the dashpot is taken out, so |F_t| never exceeds it.
+    CapSum,
+}
+
+/// Which normal force the Coulomb limit μ F_n scales with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum CapNormal {
+    /// The spring part alone, never negative (PFC3D's slip condition on the linear force; the
+    /// default).
+    #[default]
+    Spring,
+    /// The magnitude of the whole normal force, spring and dashpot, |k δ + c δ'| (LAMMPS
+    /// `xmu·|F_n|`, LIGGGHTS `xmu·|sidata.Fn|`, YADE `|k_n u_n + c_n v_n|`). With the tension
+    /// allowed, a dashpot that pulls still gives a positive limit, as in those codes.
+    Total,
+}
+
+impl Sliding {
+    /// The convention of a "dashpot while sliding" flag: in full, or off.
+    pub fn from_dashpot_flag(dashpot_while_sliding: bool) -> Self {
+        if dashpot_while_sliding {
+            Sliding::FullDashpot
+        } else {
+            Sliding::NoDashpot
+        }
+    }
+}
+
+impl CapNormal {
+    /// The normal force the limit scales with (N).
+    #[inline(always)]
+    pub fn of(self, normal: &NormalForce) -> f64 {
+        match self {
+            CapNormal::Spring => normal.elastic,
+            CapNormal::Total => normal.magnitude.abs(),
+        }
+    }
+}
+
 /// A tangential contact law.
 pub trait TangentialModel: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// Per-contact history; `()` for a law without one.
     type State: Copy + Default + std::fmt::Debug + PartialEq + Send + Sync + 'static;
     /// Short name used in messages and specs.
     const NAME: &'static str;
+    /// Coefficients that depend only on the pair's masses (a dashpot coefficient), computed once
+    /// for many contacts of one kind; `()` when there are none.
+    type Coefficients: Copy + std::fmt::Debug + Send + Sync + 'static;
     /// `false` only for the "off" law: the composed law then skips all tangential work.
     const ACTIVE: bool = true;
+    /// The coefficients of a pair with these masses.
+    fn coefficients(&self, masses: PairMasses) -> Self::Coefficients;
+    /// Tangential force for this step, given the normal law's output and the pair's
+    /// coefficients (those of its [`PairMasses`]).
+    fn force_with(
+        &self,
+        kin: &Kinematics,
+        coefficients: &Self::Coefficients,
+        normal: &NormalForce,
+        state: &mut Self::State,
+        dt: f64,
+    ) -> TangentialForce;
     /// Tangential force for this step, given the normal law's output.
+    #[inline(always)]
     fn force(
         &self,
         kin: &Kinematics,
         normal: &NormalForce,
         state: &mut Self::State,
         dt: f64,
-    ) -> TangentialForce;
+    ) -> TangentialForce {
+        let c = self.coefficients(PairMasses::of(kin));
+        self.force_with(kin, &c, normal, state, dt)
+    }
+    /// The friction coefficient μ of the Coulomb limit; `None` for the "off" law.
+    fn friction(&self) -> Option<f64> {
+        None
+    }
     /// Elastic energy stored in the tangential spring (J).
     fn stored_energy(&self, kin: &Kinematics, normal: &NormalForce, state: &Self::State) -> f64;
     /// Spring stiffness (N/m) and dashpot coefficient (N s/m) at this contact, for time-step
@@ -53,11 +135,22 @@ pub struct NoFriction;
 
 impl TangentialModel for NoFriction {
     type State = ();
+    type Coefficients = ();
     const NAME: &'static str = "none";
     const ACTIVE: bool = false;
 
     #[inline(always)]
-    fn force(&self, _: &Kinematics, _: &NormalForce, _: &mut (), _: f64) -> TangentialForce {
+    fn coefficients(&self, _: PairMasses) {}
+
+    #[inline(always)]
+    fn force_with(
+        &self,
+        _: &Kinematics,
+        _: &(),
+        _: &NormalForce,
+        _: &mut (),
+        _: f64,
+    ) -> TangentialForce {
         TangentialForce::default()
     }
 
@@ -118,10 +211,11 @@ pub(crate) struct SpringSlider {
     pub stiffness: f64,
     /// Dashpot coefficient (force per unit of rate).
     pub damping: f64,
-    /// Largest spring force the slider carries.
+    /// Largest force the slider carries: the spring's, or spring and dashpot's under
+    /// [`Sliding::CapSum`].
     pub limit: f64,
-    /// Whether the dashpot acts while slipping.
-    pub dashpot_while_sliding: bool,
+    /// What is capped, and whether the dashpot acts while slipping.
+    pub sliding: Sliding,
 }
 
 /// One step of a [`SpringSlider`].
@@ -145,6 +239,9 @@ impl SpringSlider {
     #[inline(always)]
     pub fn step(&self, history: &mut DVec3, kin: &Kinematics, rate: DVec3, dt: f64) -> SliderStep {
         let trial = rotate_history_at(*history, kin.normal, kin.mean_spin_normal, dt) + rate * dt;
+        if self.sliding == Sliding::CapSum {
+            return self.step_capped_sum(history, trial, rate, dt);
+        }
         let k = self.stiffness;
         let sliding = k * k * trial.length_squared() > self.limit * self.limit;
         let mut slip_dissipated = 0.0;
@@ -157,7 +254,7 @@ impl SpringSlider {
         } else {
             trial
         };
-        let (viscous, damping_dissipated) = if !sliding || self.dashpot_while_sliding {
+        let (viscous, damping_dissipated) = if !sliding || self.sliding == Sliding::FullDashpot {
             (
                 -self.damping * rate,
                 self.damping * rate.length_squared() * dt,
@@ -170,6 +267,42 @@ impl SpringSlider {
             sliding,
             slip_dissipated,
             damping_dissipated,
+            viscous,
+        }
+    }
+
+    /// [`Sliding::CapSum`]: the trial force of spring and dashpot together is held to the limit;
+    /// the spring keeps what is left of it once the (full) dashpot is taken out.
+    #[inline(always)]
+    fn step_capped_sum(
+        &self,
+        history: &mut DVec3,
+        trial: DVec3,
+        rate: DVec3,
+        dt: f64,
+    ) -> SliderStep {
+        let k = self.stiffness;
+        let viscous = -self.damping * rate;
+        let force = viscous - k * trial;
+        let sliding = force.length_squared() > self.limit * self.limit;
+        let mut slip_dissipated = 0.0;
+        let force = if sliding {
+            let capped = force * (self.limit / force.length());
+            // The spring part of the capped force, −k u = capped − viscous.
+            *history = (viscous - capped) / k;
+            // The spring's force times the distance the slider took off it: the standard
+            // slider's μ F_n × slip when spring and trial are parallel.
+            slip_dissipated = (k * *history).dot(trial - *history);
+            capped
+        } else {
+            *history = trial;
+            force
+        };
+        SliderStep {
+            force,
+            sliding,
+            slip_dissipated,
+            damping_dissipated: self.damping * rate.length_squared() * dt,
             viscous,
         }
     }
@@ -202,7 +335,8 @@ pub struct LinearTangential {
     stiffness: f64,
     friction: f64,
     damping_ratio: f64,
-    dashpot_while_sliding: bool,
+    sliding: Sliding,
+    cap_normal: CapNormal,
     fixed_partner_mass: FixedPartnerMass,
 }
 
@@ -220,9 +354,32 @@ impl LinearTangential {
             stiffness: positive("shear stiffness", stiffness)?,
             friction,
             damping_ratio,
-            dashpot_while_sliding,
+            sliding: Sliding::from_dashpot_flag(dashpot_while_sliding),
+            cap_normal: CapNormal::Spring,
             fixed_partner_mass: FixedPartnerMass::default(),
         })
+    }
+
+    /// The same law with another convention for what is capped while sliding.
+    pub fn with_sliding(mut self, sliding: Sliding) -> Self {
+        self.sliding = sliding;
+        self
+    }
+
+    /// The same law with another normal force in the Coulomb limit.
+    pub fn with_cap_normal(mut self, cap_normal: CapNormal) -> Self {
+        self.cap_normal = cap_normal;
+        self
+    }
+
+    /// What is capped while sliding.
+    pub fn sliding(&self) -> Sliding {
+        self.sliding
+    }
+
+    /// The normal force of the Coulomb limit.
+    pub fn cap_normal(&self) -> CapNormal {
+        self.cap_normal
     }
 
     /// The same law with another convention for the dashpot mass against fixed bodies.
@@ -246,31 +403,42 @@ impl LinearTangential {
         self.damping_ratio
     }
 
-    /// Whether the shear dashpot acts while sliding.
+    /// Whether the shear dashpot acts while sliding (in full, or inside the cap).
     pub fn dashpot_while_sliding(&self) -> bool {
-        self.dashpot_while_sliding
+        self.sliding != Sliding::NoDashpot
     }
 }
 
 impl TangentialModel for LinearTangential {
     type State = DVec3;
+    /// The shear dashpot coefficient c_s = 2 β_s √(m_c k_s) (N s/m).
+    type Coefficients = f64;
     const NAME: &'static str = "linear";
 
     #[inline(always)]
-    fn force(
+    fn coefficients(&self, masses: PairMasses) -> f64 {
+        let mass = self.fixed_partner_mass.dashpot_mass_of(masses);
+        2.0 * self.damping_ratio * (mass * self.stiffness).sqrt()
+    }
+
+    fn friction(&self) -> Option<f64> {
+        Some(self.friction)
+    }
+
+    #[inline(always)]
+    fn force_with(
         &self,
         kin: &Kinematics,
+        damping: &f64,
         normal: &NormalForce,
         state: &mut DVec3,
         dt: f64,
     ) -> TangentialForce {
-        let mass = self.fixed_partner_mass.dashpot_mass(kin);
-        let damping = 2.0 * self.damping_ratio * (mass * self.stiffness).sqrt();
         SpringSlider {
             stiffness: self.stiffness,
-            damping,
-            limit: self.friction * normal.elastic,
-            dashpot_while_sliding: self.dashpot_while_sliding,
+            damping: *damping,
+            limit: self.friction * self.cap_normal.of(normal),
+            sliding: self.sliding,
         }
         .step(state, kin, kin.tangential_velocity, dt)
         .into()
@@ -302,7 +470,8 @@ pub struct MindlinTangential {
     effective_shear_modulus: f64,
     friction: f64,
     damping_ratio: f64,
-    dashpot_while_sliding: bool,
+    sliding: Sliding,
+    cap_normal: CapNormal,
 }
 
 impl MindlinTangential {
@@ -318,8 +487,31 @@ impl MindlinTangential {
             effective_shear_modulus: positive("effective shear modulus", effective_shear_modulus)?,
             friction,
             damping_ratio,
-            dashpot_while_sliding,
+            sliding: Sliding::from_dashpot_flag(dashpot_while_sliding),
+            cap_normal: CapNormal::Spring,
         })
+    }
+
+    /// The same law with another convention for what is capped while sliding.
+    pub fn with_sliding(mut self, sliding: Sliding) -> Self {
+        self.sliding = sliding;
+        self
+    }
+
+    /// The same law with another normal force in the Coulomb limit.
+    pub fn with_cap_normal(mut self, cap_normal: CapNormal) -> Self {
+        self.cap_normal = cap_normal;
+        self
+    }
+
+    /// What is capped while sliding.
+    pub fn sliding(&self) -> Sliding {
+        self.sliding
+    }
+
+    /// The normal force of the Coulomb limit.
+    pub fn cap_normal(&self) -> CapNormal {
+        self.cap_normal
     }
 
     /// Effective shear modulus G* (Pa).
@@ -341,12 +533,22 @@ impl MindlinTangential {
 
 impl TangentialModel for MindlinTangential {
     type State = DVec3;
+    /// None: the stiffness, and with it the dashpot, follow the overlap.
+    type Coefficients = ();
     const NAME: &'static str = "mindlin";
 
+    #[inline(always)]
+    fn coefficients(&self, _: PairMasses) {}
+
+    fn friction(&self) -> Option<f64> {
+        Some(self.friction)
+    }
+
     #[inline]
-    fn force(
+    fn force_with(
         &self,
         kin: &Kinematics,
+        _: &(),
         normal: &NormalForce,
         state: &mut DVec3,
         dt: f64,
@@ -356,8 +558,8 @@ impl TangentialModel for MindlinTangential {
         SpringSlider {
             stiffness,
             damping,
-            limit: self.friction * normal.elastic,
-            dashpot_while_sliding: self.dashpot_while_sliding,
+            limit: self.friction * self.cap_normal.of(normal),
+            sliding: self.sliding,
         }
         .step(state, kin, kin.tangential_velocity, dt)
         .into()

@@ -3,7 +3,7 @@
 use entrain_contact::params::{self, Elastic};
 use entrain_contact::{
     Body, ContactError, EpsdRolling, HertzDamping, HertzNormal, Kinematics, LawSpec, LinearDamping,
-    LinearNormal, LinearTangential, MindlinTangential, NormalSpec, Plane, RollingSpec,
+    LinearNormal, LinearTangential, MindlinTangential, NormalSpec, Plane, RollingSpec, Sliding,
     TangentialSpec, Tension,
 };
 use glam::DVec3;
@@ -177,6 +177,8 @@ fn unknown_law_combinations_are_refused_at_load_time() {
             friction: 0.5,
             damping_ratio: 0.0,
             dashpot_while_sliding: true,
+            sliding: None,
+            cap_normal: Default::default(),
         },
         rolling: RollingSpec::None,
     };
@@ -210,9 +212,26 @@ fn unknown_law_combinations_are_refused_at_load_time() {
             friction: -1.0,
             damping_ratio: 0.5,
             dashpot_while_sliding: true,
+            sliding: None,
+            cap_normal: Default::default(),
             fixed_partner_mass: Default::default(),
         },
         rolling: RollingSpec::None,
     };
     names(spec.validate(), "friction coefficient");
+    // The older flag and the convention contradict each other.
+    let spec = LawSpec {
+        normal: linear,
+        tangential: TangentialSpec::Linear {
+            stiffness: 1e8,
+            friction: 0.5,
+            damping_ratio: 0.5,
+            dashpot_while_sliding: false,
+            sliding: Some(Sliding::CapSum),
+            cap_normal: Default::default(),
+            fixed_partner_mass: Default::default(),
+        },
+        rolling: RollingSpec::None,
+    };
+    names(spec.validate(), "dashpot_while_sliding");
 }

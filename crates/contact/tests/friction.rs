@@ -4,9 +4,9 @@ mod common;
 
 use common::rel;
 use entrain_contact::{
-    Body, ContactLaw, EpsdRolling, HertzDamping, HertzMindlinEpsd, HertzNormal, Kinematics, Law,
-    LinearCoulomb, LinearCoulombEpsd, LinearNormal, LinearTangential, MindlinTangential,
-    NoFriction, NoRolling, Plane, Tension, rotate_history,
+    Body, CapNormal, ContactLaw, EpsdRolling, HertzDamping, HertzMindlinEpsd, HertzNormal,
+    Kinematics, Law, LinearCoulomb, LinearCoulombEpsd, LinearNormal, LinearTangential,
+    MindlinTangential, NoFriction, NoRolling, Plane, Sliding, Tension, rotate_history,
 };
 use glam::{DQuat, DVec3};
 
@@ -408,4 +408,126 @@ fn off_axes_cost_no_state() {
     assert_eq!(size_of::<S<entrain_contact::HertzMindlin>>(), 24);
     assert_eq!(size_of::<S<LinearCoulombEpsd>>(), 48);
     const { assert!(!entrain_contact::LinearFrictionless::HAS_HISTORY && LinearCoulomb::HAS_HISTORY) };
+}
+
+/// The three conventions of what the Coulomb limit caps, and the two normal forces it scales
+/// with, in steady sliding where each has a closed form: a sphere held at δ on a plane dragged
+/// at v_t and approaching at v_n (the normal dashpot pushes, so the whole normal force
+/// k δ + c_n v_n exceeds the spring's). After the stick phase the tangential force is
+/// − (N μ + c_t v_t) v̂ with the dashpot in full, − N μ v̂ with it off or inside the cap, with
+/// N = k δ (`Spring`) or k δ + c_n v_n (`Total`); and the work of that force over each step is
+/// what the step reports as dissipated by the slider and the dashpot.
+#[test]
+fn sliding_conventions_cap_what_they_say_and_account_for_the_work() {
+    let (beta, overlap, dt) = (0.5, 1e-5, 1e-7);
+    let (vt, vn) = (0.3, 0.02);
+    let normal = LinearNormal::new(K, beta, Tension::Allowed).unwrap();
+    let c = normal.damping_coefficient(M); // the same β and k: c_n = c_t
+    // Held at δ while the plane moves: the overlap stays δ, its rate is the plane's v_n.
+    let kin = held(overlap, DVec3::new(-vt, 0.0, vn));
+    // The sphere moves at +v_t relative to the plane (the plane moves at −v_t).
+    let spring_n = K * overlap;
+    let total_n = spring_n + c * vn;
+    for (sliding, cap_normal, n_cap, dashpot) in [
+        (Sliding::FullDashpot, CapNormal::Spring, spring_n, true),
+        (Sliding::FullDashpot, CapNormal::Total, total_n, true),
+        (Sliding::NoDashpot, CapNormal::Spring, spring_n, false),
+        (Sliding::NoDashpot, CapNormal::Total, total_n, false),
+        (Sliding::CapSum, CapNormal::Spring, spring_n, false),
+        (Sliding::CapSum, CapNormal::Total, total_n, false),
+    ] {
+        let law: LinearCoulomb = Law::new(
+            normal,
+            LinearTangential::new(K, MU, beta, true)
+                .unwrap()
+                .with_sliding(sliding)
+                .with_cap_normal(cap_normal),
+            NoRolling,
+        );
+        let mut state = <LinearCoulomb as ContactLaw>::State::default();
+        // Stick for at most μ N/(k v_t) = 17 µs (170 steps), then slide: 400 steps are past it.
+        let mut out = law.evaluate(&kin, &mut state, dt);
+        for _ in 0..400 {
+            out = law.evaluate(&kin, &mut state, dt);
+        }
+        assert!(out.sliding, "{sliding:?} {cap_normal:?}");
+        let expected = MU * n_cap + if dashpot { c * vt } else { 0.0 };
+        let t = out.tangential;
+        // Rounding only: the closed form is exact in steady sliding.
+        assert!(
+            rel(-t.x, expected) < 1e-12 && t.y.abs() < 1e-12 * expected,
+            "{sliding:?} {cap_normal:?}: {t:?} vs {expected}"
+        );
+        assert!((out.force - out.tangential).x.abs() < 1e-12 * expected);
+        // The friction ratio against the whole normal force: above 1 only with the dashpot in
+        // full here (approaching, the spring's normal force is below the whole one; separating,
+        // a limit on the spring's would read above 1 as well).
+        let ratio = t.length() / (MU * out.normal.magnitude);
+        assert!(
+            (ratio > 1.0 + 1e-9) == dashpot,
+            "{sliding:?} {cap_normal:?}: ratio {ratio}"
+        );
+        // Work of the tangential force over the step = slider + dashpot, to rounding (steady
+        // sliding: the spring's energy does not change).
+        let work = t.length() * vt * dt;
+        let dissipated = out.dissipation.friction + out.dissipation.tangential_damping;
+        assert!(
+            rel(dissipated, work) < 1e-9,
+            "{sliding:?} {cap_normal:?}: {dissipated} vs {work}"
+        );
+        if sliding == Sliding::CapSum {
+            // The spring keeps what the dashpot leaves of the capped force: −k u = F_t + c v_t.
+            let spring = -K * state.1;
+            assert!(
+                (spring - (t + c * DVec3::new(vt, 0.0, 0.0))).length() < 1e-9 * expected,
+                "{spring:?}"
+            );
+        }
+    }
+}
+
+/// While the contact sticks, every convention is the same spring and dashpot; the cap on the
+/// sum starts sliding earlier, as soon as spring and dashpot together reach the limit.
+#[test]
+fn conventions_agree_while_sticking_and_the_capped_sum_slides_first() {
+    let (beta, overlap, dt, vt) = (0.5, 1e-5, 1e-7, 0.3);
+    let normal = LinearNormal::new(K, beta, Tension::Allowed).unwrap();
+    let kin = held(overlap, DVec3::new(-vt, 0.0, 0.0));
+    let law = |s: Sliding| -> LinearCoulomb {
+        Law::new(
+            normal,
+            LinearTangential::new(K, MU, beta, true)
+                .unwrap()
+                .with_sliding(s),
+            NoRolling,
+        )
+    };
+    let mut states = [<LinearCoulomb as ContactLaw>::State::default(); 3];
+    let laws = [
+        law(Sliding::FullDashpot),
+        law(Sliding::NoDashpot),
+        law(Sliding::CapSum),
+    ];
+    let mut first_slip = [None; 3];
+    for step in 0..400 {
+        let outs: Vec<_> = laws
+            .iter()
+            .zip(states.iter_mut())
+            .map(|(l, s)| l.evaluate(&kin, s, dt))
+            .collect();
+        for (k, o) in outs.iter().enumerate() {
+            if o.sliding && first_slip[k].is_none() {
+                first_slip[k] = Some(step);
+            }
+        }
+        if outs.iter().all(|o| !o.sliding) {
+            assert_eq!(outs[0].force, outs[1].force);
+            assert_eq!(outs[0].force, outs[2].force);
+        }
+    }
+    let [full, off, sum] = first_slip.map(|s| s.expect("slides within 400 steps"));
+    // The spring alone reaches μ k δ after μ δ/v_t = 16.7 µs (step 166 of 0.1 µs); with the
+    // dashpot in the cap, c_t v_t = 0.82 μ k δ of it is there from the start (step 30).
+    assert_eq!(full, off);
+    assert!(sum < full, "{sum} vs {full}");
 }

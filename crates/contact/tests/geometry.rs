@@ -1,7 +1,7 @@
 //! The split contact geometry (`Touch`, `Probe`, `Kinematics::sphere_fixed`) against the general
 //! sphere–sphere path, and the small-turn branch of the history rotation against the exact one.
 
-use entrain_contact::{Body, ContactError, Kinematics, Probe, Touch, rotate_history};
+use entrain_contact::{Body, ContactError, Kinematics, PairMasses, Probe, Touch, rotate_history};
 use glam::{DQuat, DVec3};
 
 const R: f64 = 0.004;
@@ -43,6 +43,12 @@ fn a_fixed_partner_gives_the_same_kinematics_on_both_paths() {
             .unwrap();
         let fixed = Kinematics::sphere_fixed(&a, centre, r2).unwrap().unwrap();
         assert_eq!(general, fixed);
+        // The masses an engine works a body's coefficients out from, once for all its bed
+        // contacts, are this contact's to the last bit.
+        assert_eq!(
+            PairMasses::against_fixed(a.inv_mass),
+            PairMasses::of(&fixed)
+        );
     }
 }
 
