@@ -1,7 +1,7 @@
 //! Contacts of the mobile bodies with the fixed bed and the walls: per-body Verlet candidate
 //! lists made from the static grid, and the per-body kernel that evaluates them.
 
-use entrain_contact::{Body, ContactLaw, Kinematics, Probe, Touch};
+use entrain_contact::{Body, ContactLaw, Kinematics, PairMasses, Probe, Touch};
 use glam::DVec3;
 
 use crate::bodies::{Kin, Load};
@@ -87,6 +87,8 @@ struct Scene<'a, L> {
     time: f64,
     skin: f64,
     events: bool,
+    /// 1/μ² of the law's Coulomb limit, for the friction ratio (0 for a frictionless law).
+    inv_mu2: f64,
 }
 
 impl<S: Copy + Default + Send + Sync> BedContacts<S> {
@@ -170,7 +172,7 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
         load: &mut [Load],
         (time, dt, advance): (f64, f64, f64),
         skin: f64,
-        track: bool,
+        (track, friction): (bool, bool),
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
         let scene = Scene {
@@ -182,17 +184,17 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
             time,
             skin,
             events: events.is_some(),
+            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
         };
-        let n = self.lists.len();
-        parallel::try_for_each(n, 64, (&mut self.lists, load), |i, (c, l)| {
-            let a = kin.body(i);
-            // Chosen here, outside the contact loops: two copies of the kernel, each lean.
-            if track {
-                body_against_bed::<L, true>(&scene, i, &a, c, l)
-            } else {
-                body_against_bed::<L, false>(&scene, i, &a, c, l)
-            }
-        })?;
+        // Chosen here, outside the body loop: a copy of the loop and its kernel for each pair of
+        // switches, each lean (the account's and the ratio's work are compiled only into the
+        // copies that keep them).
+        match (track, friction) {
+            (false, false) => each_body::<L, false, false>(&scene, &mut self.lists, kin, load),
+            (true, false) => each_body::<L, true, false>(&scene, &mut self.lists, kin, load),
+            (false, true) => each_body::<L, false, true>(&scene, &mut self.lists, kin, load),
+            (true, true) => each_body::<L, true, true>(&scene, &mut self.lists, kin, load),
+        }?;
         if let Some(log) = events {
             for (i, c) in self.lists.iter_mut().enumerate() {
                 for (key, opened) in c.events.drain(..) {
@@ -212,6 +214,27 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
         }
         Ok(())
     }
+}
+
+/// Every body against the bed and the walls, with one copy of the kernel.
+#[inline(always)]
+fn each_body<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
+    scene: &Scene<'_, L>,
+    lists: &mut [BodyContacts<L::State>],
+    kin: &Kin<'_>,
+    load: &mut [Load],
+) -> Result<(), DemError> {
+    let n = lists.len();
+    if !parallel::parallel(n) {
+        // On the calling thread, a plain loop: the first failure is the lowest body's.
+        for (i, (c, l)) in lists.iter_mut().zip(load.iter_mut()).enumerate() {
+            body_against_bed::<L, TRACK, FRICTION>(scene, i, &kin.body(i), c, l)?;
+        }
+        return Ok(());
+    }
+    parallel::try_for_each(n, 64, (lists, load), |i, (c, l)| {
+        body_against_bed::<L, TRACK, FRICTION>(scene, i, &kin.body(i), c, l)
+    })
 }
 
 /// Makes a body's candidate list afresh from the static grid, carrying the histories of the
@@ -244,7 +267,7 @@ fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L:
 /// One body against the fixed bed and the walls: refresh the candidates if it has drifted half
 /// the skin, evaluate every touching pair with its history, note events when asked.
 #[inline(always)]
-fn body_against_bed<L: ContactLaw, const TRACK: bool>(
+fn body_against_bed<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     scene: &Scene<'_, L>,
     i: usize,
     a: &Body,
@@ -265,8 +288,14 @@ fn body_against_bed<L: ContactLaw, const TRACK: bool>(
     if scene.events {
         c.now.clear();
     }
-    fixed_spheres::<L, TRACK>(scene, i, a, c, &mut acc)?;
-    walls::<L, TRACK>(scene, i, a, c, &mut acc)?;
+    // Every contact of this body with the bed and the walls has the same masses (a mobile body
+    // against a fixed one), so the law's coefficients (its dashpots' square roots) are worked
+    // out once here instead of in every contact.
+    let coefficients = scene
+        .law
+        .coefficients(PairMasses::against_fixed(a.inv_mass));
+    fixed_spheres::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
+    walls::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
     *load = acc;
     if scene.events {
         note_events(c);
@@ -286,16 +315,20 @@ fn too_deep(scene: &Scene<'_, impl ContactLaw>, i: usize) -> DemError {
 
 /// The candidates of [`body_against_bed`].
 #[inline(always)]
-fn fixed_spheres<L: ContactLaw, const TRACK: bool>(
+fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     scene: &Scene<'_, L>,
     i: usize,
     a: &Body,
+    coefficients: &L::Coefficients,
     c: &mut BodyContacts<L::State>,
     acc: &mut Load,
 ) -> Result<(), DemError> {
     // Two passes per chunk of candidates: first every touch (a square root and a division
     // each, whose latencies then overlap), then the laws. In one pass each contact waits on its
     // own square root before the next can start: 8 % slower (`examples/pocket_steps.rs`).
+    // Too deep past 10 % of the smaller radius: δ > 0.1 min(r_a, r_n) is δ > 0.1 r_a or
+    // δ > 0.1 r_n (scaling by 0.1 keeps the order, and a NaN radius drops out of both forms).
+    let deep_a = 0.1 * a.radius;
     for chunk in c.near.chunks_mut(CHUNK) {
         let mut touch = [Touch::default(); CHUNK];
         let mut touching = [false; CHUNK];
@@ -305,7 +338,8 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool>(
             touch[k] = probe.touch;
             touching[k] = probe.touching();
             coincident |= probe.coincident();
-            deep |= touching[k] && probe.touch.overlap > 0.1 * a.radius.min(n.radius);
+            let overlap = probe.touch.overlap;
+            deep |= touching[k] && (overlap > deep_a || overlap > 0.1 * n.radius);
         }
         if coincident {
             return Err(entrain_contact::ContactError::CoincidentCentres.into());
@@ -324,8 +358,13 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool>(
                 n.state = L::State::default();
                 n.open = true;
             }
-            let out = scene.law.evaluate(&kin, &mut n.state, scene.advance);
+            let out = scene
+                .law
+                .evaluate_with(&kin, coefficients, &mut n.state, scene.advance);
             acc.add::<TRACK>(&out);
+            if FRICTION {
+                acc.note_friction(&out, scene.inv_mu2);
+            }
             if scene.events {
                 c.now.push(n.index);
             }
@@ -336,10 +375,11 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool>(
 
 /// The walls of [`body_against_bed`].
 #[inline(always)]
-fn walls<L: ContactLaw, const TRACK: bool>(
+fn walls<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     scene: &Scene<'_, L>,
     i: usize,
     a: &Body,
+    coefficients: &L::Coefficients,
     c: &mut BodyContacts<L::State>,
     acc: &mut Load,
 ) -> Result<(), DemError> {
@@ -366,12 +406,17 @@ fn walls<L: ContactLaw, const TRACK: bool>(
             };
             scene
                 .law
-                .evaluate(&kin, &mut c.walls[slot].1, scene.advance)
+                .evaluate_with(&kin, coefficients, &mut c.walls[slot].1, scene.advance)
         } else {
             let mut s = L::State::default();
-            scene.law.evaluate(&kin, &mut s, scene.advance)
+            scene
+                .law
+                .evaluate_with(&kin, coefficients, &mut s, scene.advance)
         };
         acc.add::<TRACK>(&out);
+        if FRICTION {
+            acc.note_friction(&out, scene.inv_mu2);
+        }
         if scene.events {
             c.now.push(key);
         }

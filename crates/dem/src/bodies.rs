@@ -12,6 +12,8 @@ pub(crate) struct Load {
     pub viscous_force: DVec3,
     pub viscous_torque: DVec3,
     pub slip: f64,
+    /// The largest (|F_t| / (μ |F_n|))² of the body's contacts, while the friction is watched.
+    pub friction: f64,
 }
 
 impl Load {
@@ -25,6 +27,19 @@ impl Load {
             self.viscous_force += out.viscous_force;
             self.viscous_torque += out.viscous_torque1;
             self.slip += out.dissipation.slip();
+        }
+    }
+
+    /// Notes one contact's friction ratio, squared: |F_t|² over (μ F_n)², with F_n the whole
+    /// normal force (`inv_mu2` = 1/μ²; 0 for a frictionless law). A contact with no tangential
+    /// force counts 0 whatever its normal force; one with a tangential force and none pressing
+    /// counts ∞.
+    #[inline(always)]
+    pub fn note_friction(&mut self, out: &ContactOutput, inv_mu2: f64) {
+        let t2 = out.tangential.length_squared();
+        if t2 > 0.0 {
+            let n = out.normal.magnitude;
+            self.friction = self.friction.max(t2 * inv_mu2 / (n * n));
         }
     }
 }

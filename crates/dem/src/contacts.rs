@@ -113,7 +113,7 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         law: &L,
         bodies: &mut Bodies,
         clock: (f64, f64, f64),
-        track: bool,
+        (track, friction): (bool, bool),
     ) -> Result<(), DemError> {
         let n = bodies.len();
         let (kin, load) = bodies.split();
@@ -124,12 +124,12 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
             load,
             clock,
             self.skin,
-            track,
+            (track, friction),
             events.as_deref_mut(),
         )?;
         if n >= 2 {
             self.pairs
-                .evaluate(law, &kin, load, clock, self.skin, events)?;
+                .evaluate(law, &kin, load, clock, self.skin, friction, events)?;
         }
         Ok(())
     }

@@ -4,7 +4,7 @@
 use entrain_pivot::Pivot;
 use glam::DVec3;
 
-use crate::{EnergyAccount, Records};
+use crate::{EnergyAccount, FrictionUse, Records};
 
 /// The integration scheme, chosen per run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -247,6 +247,9 @@ pub struct Outcome {
     pub max_displacement: f64,
     /// The energy account at the end.
     pub energy: EnergyAccount,
+    /// How far the tangential forces went past μ |F_n| in this run, while the friction is
+    /// watched ([`crate::Engine::track_friction`]); `None` otherwise.
+    pub friction: Option<FrictionUse>,
     /// What was recorded.
     pub records: Records,
     /// Wall-clock time of the run (s).

@@ -10,6 +10,7 @@ use crate::contacts::Contacts;
 use crate::control::{Scheme, StepLimit, TimeStep};
 use crate::energy::{EnergyAccount, EnergyState, Mechanics};
 use crate::forcing::{ExternalForce, Forcing};
+use crate::friction::{FrictionState, FrictionUse};
 use crate::integrate::Integrator;
 use crate::step_limit::{self, StepPolicy};
 use crate::{DemError, FixedSpheres, Wall};
@@ -32,6 +33,7 @@ pub struct Engine<L: ContactLaw> {
     pub(crate) contacts: Contacts<L::State>,
     pub(crate) forcing: Forcing,
     pub(crate) energy: EnergyState,
+    pub(crate) friction: FrictionState,
 }
 
 impl<L: ContactLaw> Engine<L> {
@@ -54,6 +56,7 @@ impl<L: ContactLaw> Engine<L> {
             contacts: Contacts::new(bed),
             forcing: Forcing::default(),
             energy: EnergyState::default(),
+            friction: FrictionState::default(),
         }
     }
 
@@ -155,6 +158,29 @@ impl<L: ContactLaw> Engine<L> {
             self.energy.restart();
         }
         self.energy.track = on;
+    }
+
+    /// Watches the friction (off by default): from now on every step notes the largest
+    /// |F_t| / (μ |F_n|) of its contacts, F_n the whole normal force, and whether it is above 1;
+    /// [`Engine::friction_use`] reads the record, every [`Engine::run`] starts it afresh and
+    /// returns it in its [`crate::Outcome`]. Off, a step does none of this work (the kernel that
+    /// does it is a separate copy). The motion is the same either way.
+    pub fn track_friction(&mut self, on: bool) {
+        if on && !self.friction.track {
+            self.friction.reset();
+        }
+        self.friction.track = on;
+    }
+
+    /// The friction record since it was last started (by [`Engine::track_friction`],
+    /// [`Engine::reset_friction`] or a run), while the friction is watched.
+    pub fn friction_use(&self) -> Option<FrictionUse> {
+        self.friction.track.then(|| self.friction.used())
+    }
+
+    /// Starts the friction record afresh.
+    pub fn reset_friction(&mut self) {
+        self.friction.reset();
     }
 
     /// Adds an external force.

@@ -4,7 +4,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::DemError;
-use crate::bodies::Bodies;
+use crate::bodies::{Bodies, Load};
 use crate::control::Scheme;
 use crate::energy::EnergyState;
 use crate::parallel;
@@ -45,8 +45,14 @@ impl Integrator {
     ) -> Result<(), DemError> {
         let n = bodies.len();
         let verlet = self.verlet();
-        let kick = if verlet { 0.5 * dt } else { dt };
-        let (track, orient) = (energy.track, bodies.track_orientation);
+        let kick = Kick {
+            kick: if verlet { 0.5 * dt } else { dt },
+            dt,
+            gravity,
+            verlet,
+            track: energy.track,
+            orient: bodies.track_orientation,
+        };
         let Bodies {
             position,
             velocity,
@@ -58,6 +64,35 @@ impl Integrator {
             ..
         } = bodies;
         let (load, inv_m, inv_i) = (&*load, &*inv_mass, &*inv_inertia);
+        let unstable = |body| DemError::Unstable {
+            body,
+            time,
+            what: "non-finite state",
+            dt,
+        };
+        if !parallel::parallel(n) {
+            // On the calling thread: one plain loop, the account summed as it goes, in body order
+            // as below; the first body left non-finite is the one named.
+            let account = &mut energy.account;
+            let mut failed = None;
+            let lanes = position
+                .iter_mut()
+                .zip(velocity.iter_mut())
+                .zip(angular_velocity.iter_mut())
+                .zip(orientation.iter_mut())
+                .zip(energy.last_drift.iter_mut());
+            for (i, ((((p, v), w), q), last)) in lanes.enumerate() {
+                let work = kick.body(p, v, w, q, last, &load[i], inv_m[i], inv_i[i], external[i]);
+                if kick.track {
+                    account.viscous -= work.viscous;
+                    account.external_work += work.external;
+                }
+                if !work.finite && failed.is_none() {
+                    failed = Some(i);
+                }
+            }
+            return failed.map_or(Ok(()), |i| Err(unstable(i)));
+        }
         self.work.resize(n, DriftWork::default());
         let lanes = (
             position,
@@ -70,46 +105,74 @@ impl Integrator {
         // One body's kick and drift, and the work its loads did over the drift (summed after,
         // in body order, so any thread count gives the same account).
         parallel::for_each(n, 256, lanes, |i, (p, v, w, q, last, work)| {
-            let l = &load[i];
-            *v += kick * (l.force * inv_m[i] + gravity);
-            *w += kick * l.torque * inv_i[i];
-            let drift = (dt * *v, dt * *w);
-            *p += drift.0;
-            if orient {
-                *q = (*q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * *q * (0.5 * dt)).normalize();
-            }
-            if track {
-                let (mean, turn) = if verlet {
-                    // The loads of the last evaluation act over half the drift before it and
-                    // half after.
-                    (0.5 * (last.0 + drift.0), 0.5 * (last.1 + drift.1))
-                } else {
-                    drift
-                };
-                work.viscous = l.viscous_force.dot(mean) + l.viscous_torque.dot(turn);
-                work.external = external[i].dot(mean);
-                *last = drift;
-            }
-            // One test for nine numbers: a NaN or an infinity anywhere makes the sum non-finite
-            // (∞ − ∞ is NaN); only a state beyond 10³⁰⁷ in a finite sum would read as broken.
-            work.finite = (p.element_sum() + v.element_sum() + w.element_sum()).is_finite();
+            *work = kick.body(p, v, w, q, last, &load[i], inv_m[i], inv_i[i], external[i]);
         });
         let account = &mut energy.account;
         for (i, work) in self.work.iter().enumerate() {
-            if track {
+            if kick.track {
                 account.viscous -= work.viscous;
                 account.external_work += work.external;
             }
             if !work.finite {
-                return Err(DemError::Unstable {
-                    body: i,
-                    time,
-                    what: "non-finite state",
-                    dt,
-                });
+                return Err(unstable(i));
             }
         }
         Ok(())
+    }
+
+    /// [`Integrator::kick_drift`] of a scene of one body: the same arithmetic with no loop.
+    #[inline(always)]
+    pub fn kick_drift_one(
+        &mut self,
+        bodies: &mut Bodies,
+        energy: &mut EnergyState,
+        gravity: DVec3,
+        external: DVec3,
+        dt: f64,
+        time: f64,
+    ) -> Result<(), DemError> {
+        let verlet = self.verlet();
+        let kick = Kick {
+            kick: if verlet { 0.5 * dt } else { dt },
+            dt,
+            gravity,
+            verlet,
+            track: energy.track,
+            orient: bodies.track_orientation,
+        };
+        let work = kick.body(
+            &mut bodies.position[0],
+            &mut bodies.velocity[0],
+            &mut bodies.angular_velocity[0],
+            &mut bodies.orientation[0],
+            &mut energy.last_drift[0],
+            &bodies.load[0],
+            bodies.inv_mass[0],
+            bodies.inv_inertia[0],
+            external,
+        );
+        if kick.track {
+            energy.account.viscous -= work.viscous;
+            energy.account.external_work += work.external;
+        }
+        if work.finite {
+            Ok(())
+        } else {
+            Err(DemError::Unstable {
+                body: 0,
+                time,
+                what: "non-finite state",
+                dt,
+            })
+        }
+    }
+
+    /// [`Integrator::closing_kick`] of a scene of one body.
+    #[inline(always)]
+    pub fn closing_kick_one(&self, bodies: &mut Bodies, gravity: DVec3, dt: f64) {
+        let l = &bodies.load[0];
+        bodies.velocity[0] += 0.5 * dt * (l.force * bodies.inv_mass[0] + gravity);
+        bodies.angular_velocity[0] += 0.5 * dt * l.torque * bodies.inv_inertia[0];
     }
 
     /// Velocity Verlet's closing half kick, with the loads just evaluated.
@@ -125,10 +188,79 @@ impl Integrator {
             ..
         } = bodies;
         let (load, inv_m, inv_i) = (&*load, &*inv_mass, &*inv_inertia);
-        parallel::for_each(n, 512, (velocity, angular_velocity), |i, (v, w)| {
+        let half = |i: usize, v: &mut DVec3, w: &mut DVec3| {
             let l = &load[i];
             *v += 0.5 * dt * (l.force * inv_m[i] + gravity);
             *w += 0.5 * dt * l.torque * inv_i[i];
-        });
+        };
+        if parallel::parallel(n) {
+            parallel::for_each(n, 512, (velocity, angular_velocity), |i, (v, w)| {
+                half(i, v, w)
+            });
+        } else {
+            for (i, (v, w)) in velocity
+                .iter_mut()
+                .zip(angular_velocity.iter_mut())
+                .enumerate()
+            {
+                half(i, v, w);
+            }
+        }
+    }
+}
+
+/// What every body's kick and drift share.
+#[derive(Clone, Copy)]
+struct Kick {
+    /// The kick's length (s): half a step (velocity Verlet) or a whole one.
+    kick: f64,
+    dt: f64,
+    gravity: DVec3,
+    verlet: bool,
+    track: bool,
+    orient: bool,
+}
+
+impl Kick {
+    /// One body's kick and drift, and the work its loads did over the drift.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn body(
+        &self,
+        p: &mut DVec3,
+        v: &mut DVec3,
+        w: &mut DVec3,
+        q: &mut DQuat,
+        last: &mut (DVec3, DVec3),
+        l: &Load,
+        inv_m: f64,
+        inv_i: f64,
+        external: DVec3,
+    ) -> DriftWork {
+        let (kick, dt) = (self.kick, self.dt);
+        *v += kick * (l.force * inv_m + self.gravity);
+        *w += kick * l.torque * inv_i;
+        let drift = (dt * *v, dt * *w);
+        *p += drift.0;
+        if self.orient {
+            *q = (*q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * *q * (0.5 * dt)).normalize();
+        }
+        let mut work = DriftWork::default();
+        if self.track {
+            let (mean, turn) = if self.verlet {
+                // The loads of the last evaluation act over half the drift before it and half
+                // after.
+                (0.5 * (last.0 + drift.0), 0.5 * (last.1 + drift.1))
+            } else {
+                drift
+            };
+            work.viscous = l.viscous_force.dot(mean) + l.viscous_torque.dot(turn);
+            work.external = external.dot(mean);
+            *last = drift;
+        }
+        // One test for nine numbers: a NaN or an infinity anywhere makes the sum non-finite
+        // (∞ − ∞ is NaN); only a state beyond 10³⁰⁷ in a finite sum would read as broken.
+        work.finite = (p.element_sum() + v.element_sum() + w.element_sum()).is_finite();
+        work
     }
 }

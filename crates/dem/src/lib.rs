@@ -38,6 +38,7 @@ pub mod control;
 mod energy;
 mod engine;
 mod forcing;
+mod friction;
 mod integrate;
 mod pair_contacts;
 mod parallel;
@@ -57,6 +58,7 @@ pub use control::{
 pub use energy::EnergyAccount;
 pub use engine::Engine;
 pub use forcing::ExternalForce;
+pub use friction::{ABOVE_ONE_SLACK, FrictionUse};
 pub use record::{ContactEvent, EnergySample, Partner, Recorders, Records, TrajectorySample};
 pub use walls::Wall;
 

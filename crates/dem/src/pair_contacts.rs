@@ -179,6 +179,8 @@ struct PairOut {
     viscous_torque1: DVec3,
     viscous_torque2: DVec3,
     slip: f64,
+    /// (|F_t| / (μ |F_n|))², while the friction is watched.
+    friction: f64,
     was: bool,
     touching: bool,
 }
@@ -237,7 +239,9 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
     }
 
     /// Evaluates every pair and adds what each gives to its two bodies' loads; the histories
-    /// advance by `advance` (s). With `events`, the pairs opened and closed are appended to it.
+    /// advance by `advance` (s). With `friction`, each pair's friction ratio is noted. With
+    /// `events`, the pairs opened and closed are appended to it.
+    #[allow(clippy::too_many_arguments)]
     pub fn evaluate<L: ContactLaw<State = S>>(
         &mut self,
         law: &L,
@@ -245,8 +249,11 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         load: &mut [Load],
         (time, dt, advance): (f64, f64, f64),
         skin: f64,
+        friction: bool,
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
+        // 1/μ² when the friction ratio is watched (0 for a frictionless law), else none.
+        let inv_mu2 = friction.then(|| law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)));
         let list = &mut self.list;
         if list.stale(kin.position(), 0.5 * skin) {
             list.rebuild(kin.position(), kin.radius(), skin);
@@ -257,7 +264,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         self.out.resize(m, PairOut::default());
         let lanes = (&list.pairs, &mut list.state, &mut self.out);
         parallel::try_for_each(m, 256, lanes, |_, (p, s, out)| {
-            pair(law, kin, advance, p, s, out)
+            pair(law, kin, advance, inv_mu2, p, s, out)
         })
         .map_err(|f| match f {
             PairFailure::Contact(e) => DemError::Contact(e),
@@ -276,6 +283,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 if !b.touching {
                     continue;
                 }
+                l.friction = l.friction.max(b.friction);
                 if e & 1 == 0 {
                     l.force += b.force;
                     l.torque += b.torque1;
@@ -321,6 +329,7 @@ fn pair<L: ContactLaw>(
     law: &L,
     kin: &Kin<'_>,
     advance: f64,
+    inv_mu2: Option<f64>,
     p: &[u32; 2],
     s: &mut Option<L::State>,
     out: &mut PairOut,
@@ -339,7 +348,12 @@ fn pair<L: ContactLaw>(
     }
     let state = s.get_or_insert_with(L::State::default);
     let c = law.evaluate(&k, state, advance);
+    let mut friction = Load::default();
+    if let Some(inv_mu2) = inv_mu2 {
+        friction.note_friction(&c, inv_mu2);
+    }
     *out = PairOut {
+        friction: friction.friction,
         force: c.force,
         torque1: c.torque1,
         torque2: c.torque2,

@@ -10,7 +10,7 @@ pub(crate) const PARALLEL_MIN: usize = 512;
 
 /// Whether a loop over `n` items goes to rayon.
 #[inline]
-fn parallel(n: usize) -> bool {
+pub(crate) fn parallel(n: usize) -> bool {
     n >= PARALLEL_MIN && rayon::current_num_threads() > 1
 }
 

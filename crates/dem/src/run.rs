@@ -119,6 +119,7 @@ impl<L: ContactLaw> Engine<L> {
             } => Some((*speed, *spin, *duration)),
             _ => None,
         });
+        self.friction.reset();
         let account = self.energy.account;
         let origin =
             self.mechanical_energy() + account.viscous + account.slip - account.external_work;
@@ -133,6 +134,7 @@ impl<L: ContactLaw> Engine<L> {
             left_pocket_time: None,
             max_displacement: 0.0,
             energy: account,
+            friction: None,
             records: Records::default(),
             wall_seconds: 0.0,
         };
@@ -185,6 +187,7 @@ impl<L: ContactLaw> Engine<L> {
         out.time = self.time - start;
         out.steps = self.steps - start_steps;
         out.energy = self.energy.account;
+        out.friction = self.friction_use();
         out.records = records;
         out.wall_seconds = clock.elapsed().as_secs_f64();
         Ok(out)

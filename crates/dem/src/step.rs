@@ -17,6 +17,9 @@ impl<L: ContactLaw> Engine<L> {
             self.evaluate(true, self.dt())?;
             self.evaluated = true;
         }
+        if self.bodies.len() == 1 {
+            return self.step_alone();
+        }
         let dt = self.dt();
         let gravity = self.gravity;
         let external = &self.forcing.external;
@@ -25,22 +28,66 @@ impl<L: ContactLaw> Engine<L> {
             .kick_drift(bodies, energy, gravity, external, dt, self.time)?;
         self.time += dt;
         self.evaluate(false, dt)?;
+        if self.friction.track {
+            let ratio2 = self
+                .bodies
+                .load
+                .iter()
+                .fold(0.0, |m: f64, l| m.max(l.friction));
+            self.friction.note(ratio2, dt);
+        }
         if self.integrator.verlet() {
             self.integrator.closing_kick(&mut self.bodies, gravity, dt);
         }
+        self.finish_step(dt)
+    }
+
+    /// [`Engine::step`] of a scene of one body (the single grain of a threshold search): the
+    /// stages in the same order with the same arithmetic, each on body 0 without a loop over
+    /// bodies, and no mobile pairs to look for.
+    #[inline(always)]
+    fn step_alone(&mut self) -> Result<(), DemError> {
+        let dt = self.dt();
+        let gravity = self.gravity;
+        let external = self.forcing.external[0];
+        let (bodies, energy) = (&mut self.bodies, &mut self.energy);
+        self.integrator
+            .kick_drift_one(bodies, energy, gravity, external, dt, self.time)?;
+        self.time += dt;
+        self.evaluate(false, dt)?;
+        if self.friction.track {
+            self.friction.note(self.bodies.load[0].friction, dt);
+        }
+        if self.integrator.verlet() {
+            self.integrator
+                .closing_kick_one(&mut self.bodies, gravity, dt);
+        }
+        self.finish_step(dt)
+    }
+
+    /// Counts the step, and now and then checks the energy for growth.
+    #[inline(always)]
+    fn finish_step(&mut self, dt: f64) -> Result<(), DemError> {
         self.steps += 1;
         if self.energy.track && self.steps % ENERGY_CHECK_EVERY == 0 {
-            let now = Mechanics {
-                law: &self.law,
-                bodies: &self.bodies,
-                contacts: &self.contacts,
-                gravity,
-                external: &self.forcing.external,
-                verlet: self.integrator.verlet(),
-            };
-            self.energy.check_growth(&now, self.time, dt)?;
+            self.check_growth(dt)?;
         }
         Ok(())
+    }
+
+    /// The energy-growth check, out of the step's way.
+    #[cold]
+    #[inline(never)]
+    fn check_growth(&mut self, dt: f64) -> Result<(), DemError> {
+        let now = Mechanics {
+            law: &self.law,
+            bodies: &self.bodies,
+            contacts: &self.contacts,
+            gravity: self.gravity,
+            external: &self.forcing.external,
+            verlet: self.integrator.verlet(),
+        };
+        self.energy.check_growth(&now, self.time, dt)
     }
 
     /// Evaluates the loads. `fresh`: a re-evaluation of a state already evaluated (a force was
@@ -49,14 +96,21 @@ impl<L: ContactLaw> Engine<L> {
     fn evaluate(&mut self, fresh: bool, dt: f64) -> Result<(), DemError> {
         let advance = if fresh { 0.0 } else { dt };
         let track = self.energy.track;
+        let clock = (self.time, dt, advance);
+        let switches = (track, self.friction.track);
         self.contacts
-            .evaluate(&self.law, &mut self.bodies, (self.time, dt, advance), track)?;
+            .evaluate(&self.law, &mut self.bodies, clock, switches)?;
         let scheme = self.integrator.scheme;
         self.forcing
             .apply(self.time, dt, scheme, fresh, &mut self.bodies.load);
         if track {
             // Slip happens over the drift just made: count it now, bodies in index order.
-            self.energy.account.slip += self.bodies.load.iter().map(|l| l.slip).sum::<f64>();
+            let slip = match &self.bodies.load[..] {
+                // A sum of one is that one (the sum of none starts at −0, and −0 + x = x).
+                [one] => one.slip,
+                all => all.iter().map(|l| l.slip).sum::<f64>(),
+            };
+            self.energy.account.slip += slip;
         }
         Ok(())
     }

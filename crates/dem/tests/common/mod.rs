@@ -21,8 +21,22 @@ pub fn scene(k: f64, mu: f64, step: TimeStep) -> Scene {
     scaled_scene(1.0, k, mu, step)
 }
 
+/// The Table 1 law at stiffness k (N/m) and friction μ.
+pub fn table1(k: f64, mu: f64) -> LinearCoulomb {
+    Law::new(
+        LinearNormal::new(k, 0.5, Tension::Allowed).unwrap(),
+        LinearTangential::new(k, mu, 0.5, true).unwrap(),
+        NoRolling,
+    )
+}
+
 /// The scene with every length scaled by `s` (k as given).
 pub fn scaled_scene(s: f64, k: f64, mu: f64, step: TimeStep) -> Scene {
+    scene_with(s, table1(k, mu), step)
+}
+
+/// The scene with every length scaled by `s`, and this law.
+pub fn scene_with(s: f64, law: LinearCoulomb, step: TimeStep) -> Scene {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/beds/paper.ron"
@@ -41,11 +55,6 @@ pub fn scaled_scene(s: f64, k: f64, mu: f64, step: TimeStep) -> Scene {
         link.rest *= s;
     }
     let pivot = placement.pivot(DENSITY, 9.81).unwrap();
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(k, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(k, mu, 0.5, true).unwrap(),
-        NoRolling,
-    );
     let mut engine = Engine::new(
         law,
         FixedSpheres::new(centres, radii),
