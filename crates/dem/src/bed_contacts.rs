@@ -45,6 +45,16 @@ struct BodyContacts<S> {
     walls: Vec<(u32, S)>,
     /// Keys touching at the last evaluation (kept only while contact events are recorded).
     touching: Vec<u32>,
+    /// Whether `touching` is up to date: it is from the first evaluation that records events
+    /// until recording stops.
+    synced: bool,
+    /// The candidates open at the last evaluation that recorded events, one bit each, and the
+    /// list they refer to (`listed` counts the rebuilds of `near`; `masked` is its value then).
+    open_mask: u64,
+    listed: u64,
+    masked: u64,
+    /// How many of the keys in `touching` are walls (its tail).
+    touching_walls: usize,
     /// Scratch for the keys touching now.
     now: Vec<u32>,
     /// Events of the last evaluation, drained in body order.
@@ -70,7 +80,9 @@ impl<S: Copy + Default> BodyContacts<S> {
 /// The bed, the walls and every mobile body's contacts with them.
 #[derive(Debug, Clone)]
 pub(crate) struct BedContacts<S> {
-    pub bed: FixedSpheres,
+    /// Shared between clones: it never changes, and a threshold search clones the settled
+    /// engine for every trial.
+    pub bed: std::sync::Arc<FixedSpheres>,
     pub walls: Vec<Wall>,
     /// Per mobile body.
     lists: Vec<BodyContacts<S>>,
@@ -94,7 +106,7 @@ struct Scene<'a, L> {
 impl<S: Copy + Default + Send + Sync> BedContacts<S> {
     pub fn new(bed: FixedSpheres) -> Self {
         Self {
-            bed,
+            bed: std::sync::Arc::new(bed),
             walls: vec![],
             lists: vec![],
         }
@@ -106,6 +118,13 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
             listed_at: DVec3::splat(f64::INFINITY),
             ..BodyContacts::default()
         });
+    }
+
+    /// Events stop being recorded: the lists of keys touching are not kept up to date any more.
+    pub fn unsync(&mut self) {
+        for c in &mut self.lists {
+            c.synced = false;
+        }
     }
 
     /// Has every candidate list redone at the next evaluation (the reach has changed).
@@ -197,6 +216,9 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
         }?;
         if let Some(log) = events {
             for (i, c) in self.lists.iter_mut().enumerate() {
+                if c.events.is_empty() {
+                    continue;
+                }
                 for (key, opened) in c.events.drain(..) {
                     let partner = if key >= WALL_TAG {
                         Partner::Wall(key - WALL_TAG)
@@ -262,6 +284,7 @@ fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L:
         }
     });
     c.listed_at = a.position;
+    c.listed += 1;
 }
 
 /// One body against the fixed bed and the walls: refresh the candidates if it has drifted half
@@ -365,9 +388,6 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
             if FRICTION {
                 acc.note_friction(&out, scene.inv_mu2);
             }
-            if scene.events {
-                c.now.push(n.index);
-            }
         }
     }
     Ok(())
@@ -425,9 +445,39 @@ fn walls<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
 }
 
 /// The events of one evaluation: the keys touching now against those touching before, both
-/// sorted.
+/// sorted. `now` holds the walls touching now. When the candidates open now are those of the
+/// last evaluation (the same bits over the same list) and so are the walls, there is nothing to
+/// note, and nothing to sort.
 #[inline(always)]
-fn note_events<S>(c: &mut BodyContacts<S>) {
+fn note_events<S: Copy + Default>(c: &mut BodyContacts<S>) {
+    // Which candidates are open, one bit each (a list longer than 64 never takes the shortcut).
+    let mut open = 0u64;
+    for (k, n) in c.near.iter().enumerate() {
+        open |= u64::from(n.open) << (k & 63);
+    }
+    let same = c.near.len() <= 64 && open == c.open_mask && c.listed == c.masked;
+    c.open_mask = open;
+    c.masked = c.listed;
+    if same && c.synced && c.now.len() == c.touching_walls {
+        // The walls touching before are the tail of the sorted keys; `now` has them in wall
+        // order, which is key order.
+        let before = &c.touching[c.touching.len() - c.touching_walls..];
+        if before.iter().zip(&c.now).all(|(a, b)| a == b) {
+            return;
+        }
+    }
+    note_changes(c);
+}
+
+/// [`note_events`] once something changed: every key touching now, sorted, merged with those
+/// touching before.
+#[cold]
+#[inline(never)]
+fn note_changes<S: Copy + Default>(c: &mut BodyContacts<S>) {
+    c.synced = true;
+    // The sphere contacts open now (walls are in `now` already).
+    c.now
+        .extend(c.near.iter().filter(|n| n.open).map(|n| n.index));
     c.now.sort_unstable();
     let (mut x, mut y) = (0, 0);
     let (old, now) = (&c.touching, &c.now);
@@ -444,4 +494,5 @@ fn note_events<S>(c: &mut BodyContacts<S>) {
         }
     }
     std::mem::swap(&mut c.touching, &mut c.now);
+    c.touching_walls = c.touching.len() - c.touching.partition_point(|&k| k < WALL_TAG);
 }

@@ -17,8 +17,8 @@ pub(crate) struct Contacts<S> {
     skin: f64,
     /// Whether the skin was set by hand (it then no longer follows the radii).
     skin_set: bool,
-    /// Whether evaluations log contact events.
-    pub record_events: bool,
+    /// Whether evaluations log contact events ([`Contacts::record_events`] switches it).
+    record_events: bool,
     /// Events logged since last drained.
     pub events: Vec<ContactEvent>,
 }
@@ -46,6 +46,14 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
             self.skin = 0.1 * radius;
             self.invalidate();
         }
+    }
+
+    /// Switches the logging of contact events; while off, the keys touching are not kept.
+    pub fn record_events(&mut self, on: bool) {
+        if !on {
+            self.bed.unsync();
+        }
+        self.record_events = on;
     }
 
     pub fn skin(&self) -> f64 {

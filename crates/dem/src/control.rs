@@ -168,9 +168,31 @@ impl Watch {
     /// The pivot angle of a centre at `p` (rad).
     #[inline]
     pub fn theta(&self, p: DVec3) -> f64 {
+        let (x, y) = self.plane(p);
+        y.atan2(x)
+    }
+
+    /// The coordinates of a centre at `p` in the plane normal to the axis, upstream and up: the
+    /// pivot angle is `atan2(y, x)`.
+    #[inline]
+    pub fn plane(&self, p: DVec3) -> (f64, f64) {
         let v = p - self.axis_point;
         let v = v - v.dot(self.axis) * self.axis;
-        v.dot(self.up).atan2(-v.dot(self.downstream))
+        (-v.dot(self.downstream), v.dot(self.up))
+    }
+
+    /// Where along the flow each pocket of the chain starts to count (m): the midpoint from the
+    /// one before, the start pocket at 0.
+    pub fn midpoints(&self) -> Vec<f64> {
+        let mut before = 0.0;
+        self.chain
+            .iter()
+            .map(|&d| {
+                let m = 0.5 * (before + d);
+                before = d;
+                m
+            })
+            .collect()
     }
 
     /// Mobility of a centre at `p` for a body of mass m (kg) under gravity g (m/s²).
@@ -237,6 +259,14 @@ pub struct Outcome {
     pub dt: f64,
     /// Largest λ of the watched grain (0 without a watch).
     pub lambda_max: f64,
+    /// The watched grain's kinetic energy over its climb energy at the step that set
+    /// `lambda_max`: what it still had at its highest point (0 without a watch). Near a
+    /// threshold it goes to 0 from above, as `lambda_max` goes to the level from below: the two
+    /// make a continuous margin for a threshold search.
+    pub peak_reserve: f64,
+    /// For a run stopped by [`Stop::OutOfEnergy`]: λ plus the kinetic and stored energy over the
+    /// climb energy when it stopped, the most λ the grain could still reach.
+    pub energy_left: Option<f64>,
     /// When the watched grain crossed the crest (s from the start), if it did.
     pub crest_time: Option<f64>,
     /// Pockets passed downstream (largest reached).

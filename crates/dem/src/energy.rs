@@ -92,11 +92,18 @@ impl<L: ContactLaw> Mechanics<'_, L> {
         kt + kr + u + s
     }
 
+    /// Kinetic energy of body i (J).
+    #[inline]
+    pub fn body_kinetic(&self, i: usize) -> f64 {
+        let b = self.bodies;
+        0.5 * b.velocity[i].length_squared() / b.inv_mass[i]
+            + 0.5 * b.angular_velocity[i].length_squared() / b.inv_inertia[i]
+    }
+
     /// Kinetic energy of body i plus the energy stored in its contacts (J).
     pub fn body_energy(&self, i: usize) -> f64 {
         let b = self.bodies;
-        let kinetic = 0.5 * b.velocity[i].length_squared() / b.inv_mass[i]
-            + 0.5 * b.angular_velocity[i].length_squared() / b.inv_inertia[i];
+        let kinetic = self.body_kinetic(i);
         let mut stored = 0.0;
         self.contacts
             .for_each_open_of(i, b, |kin, s| stored += self.law.stored_energy(kin, s));

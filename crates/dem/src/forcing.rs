@@ -75,7 +75,13 @@ impl Forcing {
         };
         for f in &self.forces {
             let t = time - f.start;
-            self.external[f.body] += f.direction * f.history.mean_over(t - before, t + after);
+            // Past the end of the history its mean is +0 without the quadrature.
+            let mean = if t - before > f.history.end() {
+                0.0
+            } else {
+                f.history.mean_over(t - before, t + after)
+            };
+            self.external[f.body] += f.direction * mean;
         }
         for f in &self.forces {
             load[f.body].force += self.external[f.body];

@@ -16,6 +16,9 @@ struct Sampler<'a> {
     origin: f64,
     next_trajectory: f64,
     next_energy: f64,
+    /// From when a sample may be due (s): the earlier of the two, less their slack; ∞ when
+    /// nothing is recorded, so a run without recorders only compares a time per step.
+    next: f64,
 }
 
 impl Sampler<'_> {
@@ -61,7 +64,101 @@ impl Sampler<'_> {
             });
             self.next_energy += every;
         }
+        self.next = self.due();
     }
+
+    /// [`Sampler::next`] from the two schedules.
+    fn due(&self) -> f64 {
+        let due = |every: Option<f64>, next: f64| every.map_or(f64::INFINITY, |e| next - 1e-12 * e);
+        due(self.rec.trajectory, self.next_trajectory).min(due(self.rec.energies, self.next_energy))
+    }
+}
+
+/// What a run keeps while following the watched grain: its constants, worked out once, and the
+/// running largest pivot angle.
+struct Follow<'a> {
+    watch: &'a Watch,
+    /// The grain's mass and moment of inertia (kg, kg m²).
+    mass: f64,
+    inertia: f64,
+    /// cos and sin of the crest angle.
+    crest: (f64, f64),
+    /// Along the flow, where each pocket of the chain starts to count: the midpoint from the one
+    /// before (m), as [`Watch::pockets_at`] has them.
+    midpoints: Vec<f64>,
+    /// Whether the largest angle is needed ([`Stop::FallingBack`] is asked).
+    track_max: bool,
+    theta_max: f64,
+    fall_margin: f64,
+    energy_margin: f64,
+    /// [`energy_targets`].
+    targets: (f64, f64),
+    left_distance: Option<f64>,
+    /// When the run started and when its forcing is over (s, engine time).
+    start: f64,
+    forcing_end: f64,
+}
+
+/// How far from the crest angle, as a fraction of the distance from the axis, the cross product
+/// decides the crest test without the angle: 1e-9 rad, far beyond the rounding of either
+/// (~1e-16), so the answer is the one the angle gives.
+const CREST_SLACK: f64 = 1e-9;
+
+impl Follow<'_> {
+    /// Whether the grain at plane coordinates (x, y) is at or past the crest, θ ≥ θ_crest, with
+    /// θ = atan2(y, x) (given when it was computed). Above the axis (y > 0) both angles lie in
+    /// (0, π), so y cos θ_c − x sin θ_c = r sin(θ − θ_c) has the sign of θ − θ_c: clear of the
+    /// slack it decides; near the crest, or below the axis, the angle does.
+    #[inline]
+    fn past_crest(&self, x: f64, y: f64, theta: Option<f64>) -> bool {
+        let crest = self.watch.theta_crest;
+        if let Some(t) = theta {
+            return t >= crest;
+        }
+        let (c, s) = self.crest;
+        let side = y * c - x * s;
+        let slack = CREST_SLACK * (x.abs() + y.abs());
+        if y > 0.0 && side < -slack {
+            false
+        } else if y > 0.0 && side > slack {
+            true
+        } else {
+            y.atan2(x) >= crest
+        }
+    }
+}
+
+/// Whether `|v| < limit`, as `v.length() < limit` decides it, without the square root unless
+/// |v|² is within 1e-9 of limit² (the root is correctly rounded and increasing, so clear of that
+/// slack the squares give the same answer).
+#[inline]
+fn below(v: glam::DVec3, limit: f64) -> bool {
+    let (l2, lim2) = (v.length_squared(), limit * limit);
+    if l2 < lim2 * (1.0 - 1e-9) {
+        true
+    } else if l2 > lim2 * (1.0 + 1e-9) {
+        false
+    } else {
+        v.length() < limit
+    }
+}
+
+/// The λ that [`Stop::OutOfEnergy`] judges against, before and after the first crest: the
+/// smallest of the goals asked (`Reached(Lambda(l))` and `Reached(Crest)` only before the crest,
+/// `Reached(Pockets(_))`, which needs the next crest, λ = 1, either way); ∞ when none.
+fn energy_targets(stops: &[Stop]) -> (f64, f64) {
+    let target = |crossed: bool| {
+        stops
+            .iter()
+            .filter_map(|s| match s {
+                Stop::Reached(Goal::Lambda(l)) if !crossed => Some(*l),
+                Stop::Reached(Goal::Crest) if !crossed => Some(1.0),
+                Stop::Reached(Goal::Pockets(_)) => Some(1.0),
+                _ => None,
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    (target(false), target(true))
 }
 
 impl<L: ContactLaw> Engine<L> {
@@ -105,7 +202,7 @@ impl<L: ContactLaw> Engine<L> {
         let forcing_end = self.forcing_end() + dt;
         let rec = &control.record;
         let mut records = Records::default();
-        self.contacts.record_events = rec.contacts;
+        self.contacts.record_events(rec.contacts);
         self.contacts.events.clear();
         let left_distance = control.stops.iter().find_map(|s| match s {
             Stop::Reached(Goal::LeftPocket(d)) => Some(*d),
@@ -129,6 +226,8 @@ impl<L: ContactLaw> Engine<L> {
             steps: 0,
             dt,
             lambda_max: 0.0,
+            peak_reserve: 0.0,
+            energy_left: None,
             crest_time: None,
             pockets: 0,
             left_pocket_time: None,
@@ -144,34 +243,45 @@ impl<L: ContactLaw> Engine<L> {
             origin,
             next_trajectory: start,
             next_energy: start,
+            next: f64::NEG_INFINITY,
         };
         let mut quiet_since: Option<f64> = None;
-        let mut theta_max = f64::NEG_INFINITY;
         let (fall_margin, energy_margin) = self.margins(control.watch.as_ref());
+        let mut follow = control.watch.as_ref().map(|w| Follow {
+            watch: w,
+            mass: self.mass(w.body),
+            inertia: 1.0 / self.bodies.inv_inertia[w.body],
+            crest: (w.theta_crest.cos(), w.theta_crest.sin()),
+            midpoints: w.midpoints(),
+            track_max: control.stops.contains(&Stop::FallingBack),
+            theta_max: f64::NEG_INFINITY,
+            fall_margin,
+            energy_margin,
+            targets: energy_targets(&control.stops),
+            left_distance,
+            start,
+            forcing_end,
+        });
         sampler.sample(self, &mut records);
+        let last = end - 0.5 * dt;
         let result = loop {
-            if self.time >= end - 0.5 * dt {
+            if self.time >= last {
                 break Ok(StopReason::TimeLimit);
             }
             if let Err(e) = self.step() {
                 break Err(e);
             }
-            if rec.contacts {
+            if rec.contacts && !self.contacts.events.is_empty() {
                 for mut ev in self.contacts.events.drain(..) {
                     ev.time -= start;
                     records.contacts.push(ev);
                 }
             }
-            sampler.sample(self, &mut records);
-            if let Some(w) = &control.watch
-                && let Some(reason) = self.watch_step(
-                    w,
-                    &control.stops,
-                    (start, forcing_end),
-                    left_distance,
-                    (&mut theta_max, fall_margin, energy_margin),
-                    &mut out,
-                )
+            if self.time >= sampler.next {
+                sampler.sample(self, &mut records);
+            }
+            if let Some(f) = &mut follow
+                && let Some(reason) = self.watch_step(f, &control.stops, &mut out)
             {
                 break Ok(reason);
             }
@@ -182,7 +292,7 @@ impl<L: ContactLaw> Engine<L> {
                 break Ok(StopReason::AtRest);
             }
         };
-        self.contacts.record_events = false;
+        self.contacts.record_events(false);
         out.reason = result?;
         out.time = self.time - start;
         out.steps = self.steps - start_steps;
@@ -218,7 +328,7 @@ impl<L: ContactLaw> Engine<L> {
     fn at_rest(&self, (speed, spin, hold): (f64, f64, f64), quiet_since: &mut Option<f64>) -> bool {
         let b = &self.bodies;
         let quiet = (0..self.len())
-            .all(|i| b.velocity[i].length() < speed && b.angular_velocity[i].length() < spin);
+            .all(|i| below(b.velocity[i], speed) && below(b.angular_velocity[i], spin));
         if quiet {
             let since = *quiet_since.get_or_insert(self.time);
             self.time - since >= hold
@@ -229,60 +339,84 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// Follows the watched grain one step; returns a stop reason when one holds.
+    #[inline]
     fn watch_step(
         &self,
-        w: &Watch,
+        f: &mut Follow<'_>,
         stops: &[Stop],
-        (start, forcing_end): (f64, f64),
-        left_distance: Option<f64>,
-        (theta_max, fall_margin, energy_margin): (&mut f64, f64, f64),
         out: &mut Outcome,
     ) -> Option<StopReason> {
+        let w = f.watch;
         let p = self.bodies.position[w.body];
-        let theta = w.theta(p);
-        *theta_max = theta_max.max(theta);
-        let m = self.mass(w.body);
-        let lambda = w.lambda(p, m, self.gravity);
-        out.lambda_max = out.lambda_max.max(lambda);
-        if out.crest_time.is_none() && theta >= w.theta_crest {
-            out.crest_time = Some(self.time - start);
+        // The pivot angle's plane coordinates, as `Watch::theta` takes them; the angle itself
+        // (an atan2) only while something needs it.
+        let (x, y) = w.plane(p);
+        let before_crest = out.crest_time.is_none();
+        let theta = if before_crest && f.track_max {
+            let theta = y.atan2(x);
+            f.theta_max = f.theta_max.max(theta);
+            Some(theta)
+        } else {
+            None
+        };
+        let lambda = w.lambda(p, f.mass, self.gravity);
+        if lambda > out.lambda_max {
+            out.lambda_max = lambda;
+            // The kinetic energy left at the highest point so far: how far above what the
+            // grain has climbed its energy goes (a continuous margin for searches).
+            let v = self.bodies.velocity[w.body];
+            let spin = self.bodies.angular_velocity[w.body];
+            out.peak_reserve = 0.5
+                * (f.mass * v.length_squared() + f.inertia * spin.length_squared())
+                / w.climb_energy;
+        }
+        if before_crest && f.past_crest(x, y, theta) {
+            out.crest_time = Some(self.time - f.start);
         }
         let s = (p - w.rest).dot(w.flow);
         out.max_displacement = out.max_displacement.max(s);
-        out.pockets = out.pockets.max(w.pockets_at(s));
-        if let Some(d) = left_distance
+        // Pockets passed is a step function of the largest displacement: count the midpoints
+        // it has passed since the last step.
+        while out.pockets < f.midpoints.len() && out.max_displacement >= f.midpoints[out.pockets] {
+            out.pockets += 1;
+        }
+        if let Some(d) = f.left_distance
             && out.left_pocket_time.is_none()
             && (p - w.rest).length() > d
         {
-            out.left_pocket_time = Some(self.time - start);
+            out.left_pocket_time = Some(self.time - f.start);
         }
         for stop in stops {
             match *stop {
                 Stop::Reached(goal) if out.reached(goal) => return Some(StopReason::Reached(goal)),
                 Stop::OutOfEnergy
-                    if self.time > forcing_end && (out.crest_time.is_none() || w.level_chain) =>
+                    if self.time > f.forcing_end && (out.crest_time.is_none() || w.level_chain) =>
                 {
-                    let crossed = out.crest_time.is_some();
-                    let target = stops
-                        .iter()
-                        .filter_map(|s| match s {
-                            Stop::Reached(Goal::Lambda(l)) if !crossed => Some(*l),
-                            Stop::Reached(Goal::Crest) if !crossed => Some(1.0),
-                            Stop::Reached(Goal::Pockets(_)) => Some(1.0),
-                            _ => None,
-                        })
-                        .fold(f64::INFINITY, f64::min);
+                    let target = if out.crest_time.is_some() {
+                        f.targets.1
+                    } else {
+                        f.targets.0
+                    };
                     if target.is_finite() {
-                        let reserve = self.body_energy(w.body) / w.climb_energy;
-                        if lambda + reserve < target - energy_margin {
-                            return Some(StopReason::OutOfEnergy);
+                        let bound = target - f.energy_margin;
+                        // The kinetic energy alone first: the energy stored in contacts is never
+                        // negative, and adding it, dividing by the climb and adding λ all keep the
+                        // order in floating point, so when λ plus the kinetic part reaches the
+                        // bound the whole reserve does too, and the contacts need not be visited.
+                        let m = self.mechanics();
+                        if lambda + m.body_kinetic(w.body) / w.climb_energy < bound {
+                            let reserve = m.body_energy(w.body) / w.climb_energy;
+                            if lambda + reserve < bound {
+                                out.energy_left = Some(lambda + reserve);
+                                return Some(StopReason::OutOfEnergy);
+                            }
                         }
                     }
                 }
                 Stop::FallingBack
-                    if self.time > forcing_end
+                    if self.time > f.forcing_end
                         && out.crest_time.is_none()
-                        && theta < *theta_max - fall_margin =>
+                        && theta.is_some_and(|t| t < f.theta_max - f.fall_margin) =>
                 {
                     return Some(StopReason::FallingBack);
                 }
@@ -290,5 +424,111 @@ impl<L: ContactLaw> Engine<L> {
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use entrain_base::random::{SplitMix64, Stream};
+    use glam::DVec3;
+
+    /// The shortcuts of the run loop give the answers of the forms they stand for: the crest
+    /// test without the angle (away from the crest) against `atan2(y, x) ≥ θ_c`, and `below`
+    /// against `length() < limit`, on random points and on points within a few roundings of
+    /// the boundaries.
+    #[test]
+    fn the_run_loop_shortcuts_answer_as_the_exact_forms() {
+        let mut rng = SplitMix64(7);
+        let mut u = move || rng.uniform() * 2.0 - 1.0;
+        let watch = Watch {
+            body: 0,
+            rest: DVec3::ZERO,
+            axis_point: DVec3::ZERO,
+            axis: DVec3::Y,
+            downstream: DVec3::X,
+            up: DVec3::Z,
+            theta_crest: 0.0,
+            climb_energy: 1.0,
+            flow: DVec3::X,
+            chain: vec![],
+            fall_margin: 1e-6,
+            pivot_radius: 1.0,
+            level_chain: false,
+        };
+        for crest in [0.3, std::f64::consts::FRAC_PI_2, 1.9, 3.0] {
+            let w = Watch {
+                theta_crest: crest,
+                ..watch.clone()
+            };
+            let f = Follow {
+                watch: &w,
+                mass: 1.0,
+                inertia: 1.0,
+                crest: (crest.cos(), crest.sin()),
+                midpoints: vec![],
+                track_max: false,
+                theta_max: f64::NEG_INFINITY,
+                fall_margin: 0.0,
+                energy_margin: 0.0,
+                targets: (f64::INFINITY, f64::INFINITY),
+                left_distance: None,
+                start: 0.0,
+                forcing_end: 0.0,
+            };
+            for k in 0..20_000 {
+                let (x, y) = if k % 2 == 0 {
+                    (u(), u())
+                } else {
+                    // Within ~1e-12 rad of the crest, on either side.
+                    let t = crest + 1e-12 * u();
+                    let r = 0.5 + u().abs();
+                    (r * t.cos(), r * t.sin())
+                };
+                assert_eq!(
+                    f.past_crest(x, y, None),
+                    y.atan2(x) >= crest,
+                    "{x} {y} {crest}"
+                );
+            }
+        }
+        for _ in 0..20_000 {
+            let v = DVec3::new(u(), u(), u());
+            let l = v.length();
+            for limit in [
+                0.5 * u().abs(),
+                l,
+                l * (1.0 + 1e-15),
+                l * (1.0 - 1e-15),
+                2.0 * l,
+            ] {
+                assert_eq!(below(v, limit), v.length() < limit, "{v} {limit}");
+            }
+        }
+    }
+
+    /// Pockets counted from the largest displacement are those `Watch::pockets_at` counts.
+    #[test]
+    fn midpoints_count_the_pockets_as_the_watch_does() {
+        let w = Watch {
+            body: 0,
+            rest: DVec3::ZERO,
+            axis_point: DVec3::ZERO,
+            axis: DVec3::Y,
+            downstream: DVec3::X,
+            up: DVec3::Z,
+            theta_crest: 1.0,
+            climb_energy: 1.0,
+            flow: DVec3::X,
+            chain: vec![0.0046, 0.0092, 0.0139, 0.0185],
+            fall_margin: 1e-6,
+            pivot_radius: 1.0,
+            level_chain: false,
+        };
+        let m = w.midpoints();
+        for k in 0..2000 {
+            let s = -0.001 + 0.025 * f64::from(k) / 2000.0;
+            assert_eq!(m.iter().take_while(|&&x| s >= x).count(), w.pockets_at(s));
+        }
     }
 }
