@@ -14,7 +14,7 @@ use glam::DVec3;
 use crate::RunnerError;
 use crate::context::{Context, Control};
 use crate::level::{Answer, Engine, Level};
-use crate::response::Response;
+use crate::response::{Response, Trial};
 use crate::units::{Pulse, Units};
 
 /// The settled grain in its pocket, ready to be pushed; cloned for every trial.
@@ -28,6 +28,11 @@ pub struct DemScene<L: ContactLaw> {
     pub pivot: Pivot,
     /// Longest run after the pulse (s).
     pub max_time: f64,
+    /// Whether trials watch the friction (`entrain_dem::Engine::track_friction`): each trial's
+    /// outcome then has its largest |F_t|/(μ|F_n|) and time above 1, and a threshold search's
+    /// [`crate::search::Threshold::friction`] is filled. Off by default (it costs the step a
+    /// few per cent).
+    pub friction: bool,
 }
 
 /// A study that needs the DEM: given the scene built with the scenario's law (one concrete law
@@ -133,6 +138,7 @@ pub fn build<L: ContactLaw>(
         watch,
         pivot,
         max_time,
+        friction: false,
     })
 }
 
@@ -170,6 +176,7 @@ impl<L: ContactLaw> DemScene<L> {
         record: Recorders,
     ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
         let mut e = self.engine.clone();
+        e.track_friction(self.friction);
         let start = e.time();
         e.add_force(ExternalForce {
             body: 0,
@@ -208,5 +215,28 @@ impl<L: ContactLaw> Response for DemScene<L> {
 
     fn dt(&self) -> Option<f64> {
         Some(self.engine.dt())
+    }
+
+    fn probe(&self, pulse: &Pulse, level: &Level) -> Result<Trial, RunnerError> {
+        let (_, out) = self.trial(pulse, self.stops_for(level), Recorders::default())?;
+        let answer = Answer {
+            lambda: out.lambda_max,
+            crossed: out.crest_time.is_some(),
+            pockets: Some(out.pockets),
+        };
+        let reached = answer.reached(level);
+        // Stopped for want of energy before the crest, the grain may still have been rising:
+        // what it could still reach is its height; otherwise its highest point and the kinetic
+        // energy it had there.
+        let height = match out.energy_left {
+            Some(left) if out.crest_time.is_none() => left,
+            _ => out.lambda_max + out.peak_reserve,
+        };
+        Ok(Trial {
+            reached,
+            height: Some(height),
+            cleared: (reached && matches!(level, Level::Pockets { .. })).then_some(out.lambda_max),
+            friction: out.friction,
+        })
     }
 }

@@ -3,6 +3,7 @@
 //! ([`Closed`]) all answer it through [`Response`]; the threshold search ([`crate::search`])
 //! does not know which one it drives.
 
+use entrain_dem::FrictionUse;
 use entrain_pivot::exact::{self, Options};
 use entrain_pivot::{ClosedForm, Pivot, Shape};
 
@@ -37,6 +38,25 @@ impl Given {
     }
 }
 
+/// What one trial tells a threshold search ([`crate::search`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trial {
+    /// Whether the level was reached.
+    pub reached: bool,
+    /// How high the grain's energy took it, as a mobility λ: the rolling models' λ (past 1 from
+    /// the energy left at the crest); for the DEM its highest λ plus the kinetic energy it still
+    /// had there over the climb energy or, for a run stopped for want of energy before the
+    /// crest, the most λ it could still reach. Continuous through the threshold, where it
+    /// equals the level's bar ([`crate::search::bar`]). `None` when the model has none.
+    pub height: Option<f64>,
+    /// For a DEM trial that reached pockets: the highest λ it passed on its way, the crest it
+    /// had to clear (the search's bar for the other trials).
+    pub cleared: Option<f64>,
+    /// How far the tangential forces went past μ |F_n| in this trial, for a model that watches
+    /// its friction.
+    pub friction: Option<FrictionUse>,
+}
+
 /// A model of the grain in its pocket.
 pub trait Response: Sync {
     /// Which model this is.
@@ -61,6 +81,19 @@ pub trait Response: Sync {
     /// The time step (s), for a model that has one.
     fn dt(&self) -> Option<f64> {
         None
+    }
+
+    /// One trial of a threshold search for `level`: whether it was reached and how high the
+    /// grain's energy took it. By default from [`Response::respond`], with λ as the height for
+    /// the rolling models (continuous in the pulse) and none for a model that counts pockets.
+    fn probe(&self, pulse: &Pulse, level: &Level) -> Result<Trial, RunnerError> {
+        let answer = self.respond(pulse, Some(level))?;
+        Ok(Trial {
+            reached: answer.reached(level),
+            height: answer.pockets.is_none().then_some(answer.lambda),
+            cleared: None,
+            friction: None,
+        })
     }
 }
 
