@@ -2,6 +2,8 @@
 //! scaled), the Table 1 law, one grain, and threshold searches against the exact rolling model.
 #![allow(dead_code)]
 
+pub mod rigid;
+
 use entrain_bed::load;
 use entrain_contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain_dem::{Engine, ExternalForce, FixedSpheres, Goal, RunControl, Stop, TimeStep, Watch};
