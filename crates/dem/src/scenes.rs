@@ -10,14 +10,26 @@ use crate::{Engine, FixedSpheres, TimeStep, Wall};
 
 const D: f64 = 0.008;
 
-/// Many grains settling: a hexagonal layer of 8 mm spheres (20 × 20, wider for n > 1,300), four side walls, and `n` spheres of 3.88–4.12 mm radius on a loose
-/// lattice above, with seeded jitter and velocities (±0.5 m/s) so contacts open within the first thousand steps.
-pub fn settling_box(n: usize) -> Engine<LinearCoulomb> {
-    let law: LinearCoulomb = Law::new(
+/// The law of [`settling_box`]: Table 1's at k = 10⁷ N/m (linear springs, β = 0.5 on both
+/// dashpots, μ = 0.5, the dashpot in full while sliding).
+pub fn settling_law() -> LinearCoulomb {
+    Law::new(
         LinearNormal::new(1e7, 0.5, Tension::Allowed).expect("valid constants"),
         LinearTangential::new(1e7, 0.5, 0.5, true).expect("valid constants"),
         NoRolling,
-    );
+    )
+}
+
+/// Many grains settling: a hexagonal layer of 8 mm spheres (20 × 20, wider for n > 1,300: the
+/// side is ⌈1.1 √(n/4)⌉, 56 × 56 = 3,136 spheres for 10⁴ grains), four side walls, and `n`
+/// spheres of 3.88–4.12 mm radius on a loose lattice above, with seeded jitter and velocities
+/// (±0.5 m/s) so contacts open within the first thousand steps; [`settling_law`].
+pub fn settling_box(n: usize) -> Engine<LinearCoulomb> {
+    settling_box_with(n, settling_law())
+}
+
+/// [`settling_box`] with another law of the same kind (another sliding convention, say).
+pub fn settling_box_with(n: usize, law: LinearCoulomb) -> Engine<LinearCoulomb> {
     // About four layers of grains whatever n: the box widens with it.
     let side = ((n as f64 / 4.0).sqrt() * 1.1).ceil().max(20.0) as usize;
     let h = D * 3f64.sqrt() / 2.0;
