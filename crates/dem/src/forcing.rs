@@ -79,8 +79,13 @@ impl Forcing {
         self.hints.resize(self.forces.len(), 0);
         for (f, hint) in self.forces.iter().zip(&mut self.hints) {
             let t = time - f.start;
-            self.external[f.body] +=
-                f.direction * f.history.mean_over_hinted(t - before, t + after, hint);
+            // Past the end of the history its mean is +0 without the quadrature.
+            let mean = if t - before > f.history.end() {
+                0.0
+            } else {
+                f.history.mean_over_hinted(t - before, t + after, hint)
+            };
+            self.external[f.body] += f.direction * mean;
         }
         // Each body's sum once, however many forces act on it (the first force on a body
         // carries it): a grain under a record's three components takes their sum, not thrice it.
