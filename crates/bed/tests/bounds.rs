@@ -20,10 +20,15 @@ const PROMPT: Duration = Duration::from_secs(10);
 /// Builds `text` as the file `name`, timing it; returns the error, which must come within
 /// [`PROMPT`].
 fn refuse(name: &str, text: &str) -> BedError {
+    refuse_within(name, text, PROMPT)
+}
+
+/// [`refuse`] with its own guard, for a file that takes seconds just to read.
+fn refuse_within(name: &str, text: &str, prompt: Duration) -> BedError {
     let t = Instant::now();
     let got = from_ron(text, name, Path::new("."));
     let took = t.elapsed();
-    assert!(took < PROMPT, "{name} took {took:?}");
+    assert!(took < prompt, "{name} took {took:?}");
     match got {
         Err(e) => e,
         Ok(bed) => panic!("{name} built {} spheres", bed.fixed.len()),
@@ -260,7 +265,10 @@ fn a_mesh_beyond_its_cap_is_refused() {
     let text = format!(
         "(\n pieces: [(kind: HexLayer(nx: 2, ny: 2, diameter: 0.008))],\n walls: [TriMesh(vertices: [(0.0, 0.0, -1.0), (1.0, 0.0, -1.0), (0.0, 1.0, -1.0)],\n triangles: [{tris}])],\n)"
     );
-    let e = refuse("mesh.ron", &text);
+    // The file is 12 MB of RON: reading it takes ~3 s on an idle core and 15 s on this 2-core
+    // machine under a full build's load, so its hang guard is a minute (a search over the
+    // triangles' pairs would take hours).
+    let e = refuse_within("mesh.ron", &text, Duration::from_secs(60));
     assert!(
         matches!(e.root(), BedError::TooMany { field, count, .. }
             if field == "walls[0].TriMesh.triangles" && *count == n as u128),

@@ -10,6 +10,7 @@ use clap::{CommandFactory, Parser, Subcommand};
 use crate::RunnerError;
 use crate::run::{RunOptions, run};
 use crate::scenario::{Loaded, Override, load_with};
+use crate::shard::Shard;
 
 /// The version line: the package version and the commit it was built from.
 pub const VERSION: &str = concat!(
@@ -70,6 +71,54 @@ pub enum Command {
         /// Run even when the estimated work is beyond the limits (docs/scenarios.md, Limits).
         #[arg(long)]
         allow_large: bool,
+        /// Compute only shard I of N (0 ≤ I < N) of every study's units, into OUT/shards/I/;
+        /// `entrain merge OUT` gathers the shards (docs/cluster.md).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<Shard>,
+    },
+    /// Gather the shards of a sharded run into results.csv, summary.json and the figures, as a
+    /// single run writes them; refuses shards missing, unfinished or of another scenario.
+    Merge {
+        /// The run's output folder (holding shards/).
+        out: PathBuf,
+        /// Worker threads for what the merge computes (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Show a sharded run's progress: units done per shard, and an ETA.
+    Status {
+        /// The run's output folder (holding shards/).
+        out: PathBuf,
+    },
+    /// Write a Slurm job array (one task per shard) and a merge job that waits for it; with
+    /// --submit, submit both with sbatch and print their job ids.
+    Slurm {
+        /// The scenario file (RON).
+        file: PathBuf,
+        /// Array tasks (shards).
+        #[arg(long)]
+        tasks: usize,
+        /// Output folder, shared by the nodes (default as for `run`); made absolute.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task, HH:MM:SS.
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (each task's --threads).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Set a scenario value, as for `run` (passed to every task).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<Override>,
+        /// Submit the scripts with sbatch (else only write them).
+        #[arg(long)]
+        submit: bool,
     },
     /// Check a scenario (law, bed, placement, every study) and print its physics, without
     /// running it.
@@ -155,6 +204,7 @@ pub fn main() -> ExitCode {
             quiet,
             set,
             allow_large,
+            shard,
         } => {
             on_signals();
             let loaded = match load_with(&file, &set) {
@@ -168,13 +218,21 @@ pub fn main() -> ExitCode {
                 quiet,
                 threads,
                 allow_large,
+                shard,
+                overrides: set
+                    .iter()
+                    .map(|o| format!("{}={}", o.path, o.value))
+                    .collect(),
             };
             match run(&loaded, &options) {
                 Ok(s) => {
+                    let what = match shard {
+                        Some(sh) => format!("shard {sh}: {} units", s.rows),
+                        None => format!("{} rows", s.rows),
+                    };
                     let mut text = format!(
-                        "{}: {} rows in {:.2} s; {} files in {}\n",
+                        "{}: {what} in {:.2} s; {} files in {}\n",
                         loaded.scenario.name,
-                        s.rows,
                         s.wall_s,
                         s.files.len(),
                         s.out.display()
@@ -190,6 +248,61 @@ pub fn main() -> ExitCode {
                 Err(e) => fail(&e, 1),
             }
         }
+        Command::Merge {
+            out,
+            threads,
+            quiet,
+        } => {
+            on_signals();
+            match crate::shard::merge(&out, threads, quiet) {
+                Ok(s) => {
+                    say(&format!(
+                        "merged: {} rows in {:.2} s; {} files in {}\n",
+                        s.rows,
+                        s.wall_s,
+                        s.files.len(),
+                        s.out.display()
+                    ));
+                    ExitCode::SUCCESS
+                }
+                Err(e @ RunnerError::Interrupted) => fail(&e, INTERRUPTED),
+                Err(e) if bad_input(&e) => fail(&e, BAD_INPUT),
+                Err(e) => fail(&e, 1),
+            }
+        }
+        Command::Status { out } => match crate::shard::status(&out) {
+            Ok(text) => {
+                say(&text);
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e, BAD_INPUT),
+        },
+        Command::Slurm {
+            file,
+            tasks,
+            out,
+            partition,
+            time,
+            cpus_per_task,
+            set,
+            submit,
+        } => match slurm(
+            &file,
+            tasks,
+            out,
+            partition,
+            time,
+            cpus_per_task,
+            &set,
+            submit,
+        ) {
+            Ok(text) => {
+                say(&text);
+                ExitCode::SUCCESS
+            }
+            Err(e) if bad_input(&e) => fail(&e, BAD_INPUT),
+            Err(e) => fail(&e, 1),
+        },
         Command::Completions { shell } => {
             clap_complete::generate(
                 shell,
@@ -209,6 +322,68 @@ pub fn main() -> ExitCode {
             Err(e) => fail(&e, 1),
         },
     }
+}
+
+/// `entrain slurm`: checks the scenario, writes the scripts, and submits them when asked.
+#[allow(clippy::too_many_arguments)]
+fn slurm(
+    file: &Path,
+    tasks: usize,
+    out: Option<PathBuf>,
+    partition: Option<String>,
+    time: Option<String>,
+    cpus_per_task: usize,
+    set: &[Override],
+    submit: bool,
+) -> Result<String, RunnerError> {
+    let loaded = load_with(file, set)?;
+    let absolute = |p: &Path| -> Result<PathBuf, RunnerError> {
+        std::path::absolute(p).map_err(|source| RunnerError::Io {
+            path: p.to_path_buf(),
+            source,
+        })
+    };
+    let out = crate::run::output_dir(
+        &loaded,
+        &RunOptions {
+            out,
+            ..RunOptions::default()
+        },
+    );
+    let options = crate::slurm::SlurmOptions {
+        scenario: std::fs::canonicalize(file).map_err(|source| RunnerError::Io {
+            path: file.to_path_buf(),
+            source,
+        })?,
+        out: absolute(&out)?,
+        tasks,
+        partition,
+        time,
+        cpus_per_task,
+        overrides: set
+            .iter()
+            .map(|o| format!("{}={}", o.path, o.value))
+            .collect(),
+        binary: std::env::current_exe().map_err(|source| RunnerError::Io {
+            path: "entrain".into(),
+            source,
+        })?,
+    };
+    let scripts = options.write(&loaded.scenario.name)?;
+    let mut text = format!(
+        "array script: {}\nmerge script: {}\n",
+        scripts.array.display(),
+        scripts.merge.display()
+    );
+    if submit {
+        let (array, merge) = crate::slurm::submit(&scripts)?;
+        text = format!(
+            "array job: {array} ({tasks} tasks, {})\nmerge job: {merge} (after the array: afterok)\nprogress: entrain status {}\n",
+            scripts.array.display(),
+            options.out.display()
+        );
+    }
+    Ok(text)
 }
 
 /// Writes to stdout; a reader that has gone (`entrain run … | head`) is no error of ours.

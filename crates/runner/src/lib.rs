@@ -33,7 +33,9 @@ pub mod results;
 pub mod run;
 pub mod scenario;
 pub mod search;
+pub mod shard;
 pub mod sink;
+pub mod slurm;
 pub mod studies;
 pub mod summary;
 pub mod units;
@@ -114,6 +116,15 @@ pub enum RunnerError {
     /// The run was interrupted (SIGINT, SIGTERM); the rows done are in `results.csv`.
     #[error("interrupted; the rows done are in results.csv: continue with --resume")]
     Interrupted,
+    /// A sharded run's study stopped after its shard's units (`run --shard`): not a failure;
+    /// the run goes on to the next study, and the merge does the rest.
+    #[error("study {study}: shard {shard}'s units are done; the rest is the merge's")]
+    OutsideShard {
+        /// The study.
+        study: String,
+        /// The shard.
+        shard: crate::shard::Shard,
+    },
     /// The output folder exists and `--force`/`--resume` was not given.
     #[error("{} exists; pass --force to overwrite or --resume to continue", path.display())]
     OutputExists {

@@ -9,6 +9,7 @@ use crate::RunnerError;
 use crate::figures;
 use crate::results::{ResultsFile, Row, csv_text, write_atomic};
 use crate::scenario::Loaded;
+use crate::shard::{Shard, ShardRecord};
 use crate::sink::{Sink, since};
 use crate::studies::EnergyHistory;
 use crate::summary::{self, StudyWall};
@@ -28,6 +29,11 @@ pub struct RunOptions {
     pub threads: usize,
     /// Run beyond the limits on work (`crate::limits`).
     pub allow_large: bool,
+    /// Compute only this shard's units, into `OUT/shards/I/` (`docs/cluster.md`).
+    pub shard: Option<Shard>,
+    /// The `--set` overrides as written (`PATH=VALUE`), recorded in a shard's `shard.json` so
+    /// the merge can load the scenario as the shards did.
+    pub overrides: Vec<String>,
 }
 
 /// What a run produced.
@@ -66,6 +72,26 @@ pub fn output_dir(loaded: &Loaded, options: &RunOptions) -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scenario.name))
 }
 
+/// A shard's record as it starts.
+fn shard_record(loaded: &Loaded, options: &RunOptions, shard: Shard) -> ShardRecord {
+    let file = &loaded.context.file;
+    let now = crate::shard::now_s();
+    ShardRecord {
+        shard,
+        scenario: std::fs::canonicalize(file).unwrap_or_else(|_| file.clone()),
+        overrides: options.overrides.clone(),
+        hash: crate::outdir::record(loaded)["hash"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string(),
+        software: crate::shard::software(),
+        complete: false,
+        units: 0,
+        started_s: now,
+        updated_s: now,
+    }
+}
+
 /// `a/b/../c` as `a/c`, lexically (no file system access): the folder a user reads in messages.
 fn tidy(path: &std::path::Path) -> PathBuf {
     use std::path::Component;
@@ -102,7 +128,11 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
     if let Some(w) = estimate.warning() {
         eprintln!("{w}");
     }
-    let out = output_dir(loaded, options);
+    let base = output_dir(loaded, options);
+    let out = match options.shard {
+        Some(shard) => shard.dir(&base),
+        None => base,
+    };
     if out.exists() && !options.force && !options.resume {
         return Err(RunnerError::OutputExists { path: out });
     }
@@ -116,12 +146,19 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
         crate::outdir::check_resume(&out, loaded)?;
     }
     let record = crate::outdir::write_record(&out, loaded)?;
+    let mut shard_record = options
+        .shard
+        .map(|shard| shard_record(loaded, options, shard));
+    if let Some(r) = &shard_record {
+        crate::shard::write_record(&out, r)?;
+    }
     let sink = Sink::new(
         out.clone(),
         ResultsFile::open(&results_path, options.resume)?,
         options.quiet,
     )
-    .with_plots(loaded.scenario.outputs.plots);
+    .with_plots(loaded.scenario.outputs.plots)
+    .with_shard(options.shard);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()
@@ -132,6 +169,21 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
     pool.install(|| -> Result<(), RunnerError> {
         for study in &loaded.scenario.studies {
             let t0 = Instant::now();
+            if sink.shard().is_some() {
+                // A shard does its share of the units and moves on; the merge does the rest.
+                if study.spec().in_shards() {
+                    match study.spec().run(&loaded.context, &sink) {
+                        Ok(_) | Err(RunnerError::OutsideShard { .. }) => {}
+                        Err(e) => return Err(e),
+                    }
+                }
+                if let Some(r) = shard_record.as_mut() {
+                    r.units = sink.units_done();
+                    r.updated_s = crate::shard::now_s();
+                    crate::shard::write_record(&out, r)?;
+                }
+                continue;
+            }
             let output = study.spec().run(&loaded.context, &sink)?;
             walls.push(StudyWall {
                 name: study.name().to_string(),
@@ -143,6 +195,25 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
         }
         Ok(())
     })?;
+    if let Some(mut r) = shard_record {
+        // A shard's results.csv stays the log of its rows; the merge orders them.
+        r.complete = true;
+        r.units = sink.units_done();
+        r.updated_s = crate::shard::now_s();
+        crate::shard::write_record(&out, &r)?;
+        let mut files = vec![
+            results_path.clone(),
+            record,
+            out.join(crate::shard::SHARD_FILE),
+        ];
+        files.extend(sink.files());
+        return Ok(Summary {
+            out,
+            files,
+            rows: sink.units_done(),
+            wall_s: since(clock),
+        });
+    }
     // The final results file: every row in study order, whatever order the threads finished in.
     write_atomic(&results_path, csv_text(&rows).as_bytes())?;
     let mut files = vec![results_path, record];

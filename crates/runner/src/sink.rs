@@ -5,6 +5,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -12,6 +13,7 @@ use rayon::prelude::*;
 
 use crate::RunnerError;
 use crate::results::{Id, Measured, ResultsFile, Row};
+use crate::shard::Shard;
 
 /// The outputs of one run.
 #[derive(Debug)]
@@ -21,6 +23,8 @@ pub struct Sink {
     quiet: bool,
     plots: bool,
     files: Mutex<Vec<PathBuf>>,
+    shard: Option<Shard>,
+    done: AtomicUsize,
 }
 
 impl Sink {
@@ -32,7 +36,26 @@ impl Sink {
             quiet,
             plots: true,
             files: Mutex::new(vec![]),
+            shard: None,
+            done: AtomicUsize::new(0),
         }
+    }
+
+    /// The same sink computing only `shard`'s units (`run --shard`): [`Sink::units`] then does
+    /// the shard's share and stops the study with [`RunnerError::OutsideShard`].
+    pub fn with_shard(mut self, shard: Option<Shard>) -> Self {
+        self.shard = shard;
+        self
+    }
+
+    /// The shard this sink computes, if any.
+    pub fn shard(&self) -> Option<Shard> {
+        self.shard
+    }
+
+    /// Units computed or found done so far.
+    pub fn units_done(&self) -> usize {
+        self.done.load(Ordering::Relaxed)
     }
 
     /// The same sink, writing figures or not (`outputs.plots`).
@@ -70,7 +93,12 @@ impl Sink {
     /// A unit whose key is already in `results.csv` (a resumed run) is not computed again: its
     /// stored values are taken with the identity `id` gives it. Each new row is appended as soon
     /// as it is done. `cost` estimates each unit's work in any unit common to the study (DEM
-    /// steps, say): the progress bar advances by it, so its ETA holds when units differ a lot.
+    /// steps, say): the progress bar advances by it, so its ETA holds when units differ a lot,
+    /// and a sharded run balances its shards by it.
+    ///
+    /// In a sharded run only the shard's units are computed, and the study is then stopped
+    /// with [`RunnerError::OutsideShard`]: what it would do with every unit's rows is the
+    /// merge's to do.
     pub fn units<U: Sync>(
         &self,
         study: &str,
@@ -79,12 +107,29 @@ impl Sink {
         cost: impl Fn(&U) -> f64 + Sync,
         compute: impl Fn(&U) -> Result<Measured, RunnerError> + Sync,
     ) -> Result<Vec<Row>, RunnerError> {
-        let weights: Vec<u64> = units.iter().map(|u| weight(cost(u))).collect();
-        let progress = self.progress(study, weights.iter().sum(), units.len());
-        let rows = units
+        let costs: Vec<f64> = units.iter().map(&cost).collect();
+        let mine: Vec<bool> = match self.shard {
+            None => vec![true; units.len()],
+            Some(shard) => {
+                let keys: Vec<String> = units.iter().map(|u| id(u).key).collect();
+                shard.mine(&costs, &keys)
+            }
+        };
+        let weights: Vec<u64> = costs.iter().map(|&c| weight(c)).collect();
+        let total = weights
+            .iter()
+            .zip(&mine)
+            .filter(|(_, m)| **m)
+            .map(|(w, _)| w)
+            .sum();
+        let count = mine.iter().filter(|m| **m).count();
+        let progress = self.progress(study, total, count);
+        let rows: Result<Vec<Row>, RunnerError> = units
             .par_iter()
             .zip(&weights)
-            .map(|(u, &w)| {
+            .zip(&mine)
+            .filter(|(_, m)| **m)
+            .map(|((u, &w), _)| {
                 let id = id(u);
                 let stored = self
                     .results
@@ -101,12 +146,19 @@ impl Sink {
                         row
                     }
                 };
+                self.done.fetch_add(1, Ordering::Relaxed);
                 progress.inc(w);
                 Ok(row)
             })
             .collect();
         progress.finish_and_clear();
-        rows
+        match self.shard {
+            Some(shard) => rows.and(Err(RunnerError::OutsideShard {
+                study: study.to_string(),
+                shard,
+            })),
+            None => rows,
+        }
     }
 
     /// A progress bar on stderr for a study of more than a few units; hidden when quiet or

@@ -58,6 +58,13 @@ pub trait StudySpec: Sync {
 
     /// An estimate of the study's work, for `check` and the limits (`crate::limits`).
     fn plan(&self, ctx: &Context) -> Plan;
+
+    /// Whether the study's work is split into the sink's units, so that a sharded run
+    /// (`run --shard`) computes a share of it. A study that is one computation says `false`:
+    /// shards skip it and the merge runs it once.
+    fn in_shards(&self) -> bool {
+        true
+    }
 }
 
 /// A study, as written in a scenario.

@@ -55,6 +55,11 @@ impl StudySpec for RunSpec {
         true
     }
 
+    /// One computation, not units: the merge of a sharded run does it.
+    fn in_shards(&self) -> bool {
+        false
+    }
+
     fn plan(&self, ctx: &Context) -> Plan {
         let u = &ctx.units;
         let simulated = u.duration(self.t_norm) + u.duration(self.duration_tff);

@@ -311,6 +311,11 @@ impl StudySpec for ElectromagnetSpec {
         "electromagnet"
     }
 
+    /// One computation, not units: the merge of a sharded run does it.
+    fn in_shards(&self) -> bool {
+        false
+    }
+
     fn plan(&self, _ctx: &Context) -> Plan {
         Plan {
             units: (self.voltages.len() * self.durations.len() + self.tracked + 1) as f64,
