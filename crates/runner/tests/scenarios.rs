@@ -216,7 +216,9 @@ fn results_do_not_depend_on_the_thread_count_and_match_the_exact_model() {
             d.target(),
             d.num("f_over_w")
         );
-        assert!(d.col("converged") == "true" && d.num("runs") > 3.0);
+        // A closed bracket takes two trials at least; the interpolating search, started at the
+        // exact model's answer, often needs no more than three.
+        assert!(d.col("converged") == "true" && d.num("runs") >= 2.0);
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
