@@ -259,6 +259,14 @@ impl<L: ContactLaw> Engine<L> {
         self.bodies.load[i].force
     }
 
+    /// The contact force on body i from mobile body j at the last evaluation (N), its dashpot
+    /// and friction included; zero when they were not touching. It is one term of
+    /// [`Engine::force`], so a study can integrate what one body gives another (an impact's
+    /// impulse) apart from the bed's share.
+    pub fn pair_force(&self, i: usize, j: usize) -> DVec3 {
+        self.contacts.pairs.force_between(i, j)
+    }
+
     /// The external forces on body i at the last evaluation (N): their mean over the kick they
     /// feed (see [`ExternalForce`]).
     pub fn external_force(&self, i: usize) -> DVec3 {

@@ -217,6 +217,24 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         self.list.heap_bytes() + self.out.capacity() * std::mem::size_of::<PairOut>()
     }
 
+    /// The force on body `i` from mobile body `j` at the last evaluation (N): zero when the
+    /// pair is not listed or was not touching then. Each pair keeps the force on its first
+    /// body, so the second body's is its negative.
+    pub fn force_between(&self, i: usize, j: usize) -> DVec3 {
+        let (key, sign) = if i < j {
+            ([i as u32, j as u32], 1.0)
+        } else {
+            ([j as u32, i as u32], -1.0)
+        };
+        match self.list.pairs.binary_search(&key) {
+            Ok(k) => match self.out.get(k) {
+                Some(out) if out.touching && i != j => sign * out.force,
+                _ => DVec3::ZERO,
+            },
+            Err(_) => DVec3::ZERO,
+        }
+    }
+
     /// Every pair touching now, as (i, j, kinematics, history), in pair order; only those with
     /// body `only` when given.
     pub fn for_each_open(

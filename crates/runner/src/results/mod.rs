@@ -65,6 +65,8 @@ pub enum Kind {
     Impact,
     /// The virtual electromagnet experiment.
     Electromagnet,
+    /// Critical impact speeds of a saltating grain.
+    ImpactEntrainment,
 }
 
 impl Kind {
@@ -78,6 +80,7 @@ impl Kind {
             Kind::Convergence => "convergence",
             Kind::Impact => "impact",
             Kind::Electromagnet => "electromagnet",
+            Kind::ImpactEntrainment => "impact_entrainment",
         }
     }
 }
@@ -119,6 +122,12 @@ pub enum Case {
     },
     /// The magnet constant fitted to the force fits.
     FitC,
+    /// A saltating grain's impact at this angle below the horizontal (degrees); its critical
+    /// speed is in the row's `note` (`v_c=… m/s`), since `results.csv` has no column for it.
+    ImpactAngle {
+        /// The angle (degrees).
+        angle_deg: f64,
+    },
 }
 
 impl Case {
@@ -131,6 +140,7 @@ impl Case {
             Case::Shot { .. } => "shot",
             Case::FitForce { .. } => "fit_force",
             Case::FitC => "fit_c",
+            Case::ImpactAngle { .. } => "impact_angle",
         }
     }
 

@@ -6,6 +6,7 @@
 pub mod convergence;
 pub mod electromagnet;
 pub mod impact;
+pub mod impact_entrain;
 pub mod run;
 pub mod sweep;
 pub mod theory;
@@ -76,6 +77,9 @@ pub enum Study {
     Convergence(convergence::ConvergenceSpec),
     /// Single impacts (Chung & Ooi's benchmarks), with their own Hertz–Mindlin law.
     Impact(impact::ImpactSpec),
+    /// A saltating grain's impact on the resting grain: the critical impact speed per level and
+    /// angle, and the impulse it delivered against the impulse criterion.
+    ImpactEntrainment(impact_entrain::ImpactEntrainmentSpec),
 }
 
 impl Study {
@@ -89,6 +93,7 @@ impl Study {
             Study::Electromagnet(s) => s,
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
+            Study::ImpactEntrainment(s) => s,
         }
     }
 
@@ -107,6 +112,7 @@ impl Study {
             Study::Electromagnet(_) => "Electromagnet",
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
+            Study::ImpactEntrainment(_) => "ImpactEntrainment",
         }
     }
 }

@@ -1,0 +1,337 @@
+//! The Impact-entrainment study (issue 12, part 2) on the paper's bed and law: the impulse the
+//! impact delivers against the impactor's momentum budget, the critical-speed search against its
+//! tolerance and across levels, the same results on one and two threads, and bad input refused
+//! with the field named.
+
+use std::path::{Path, PathBuf};
+
+use entrain_contact::ContactLaw;
+use entrain_runner::RunnerError;
+use entrain_runner::context::Context;
+use entrain_runner::dem::{DemScene, SceneUser, with_scene};
+use entrain_runner::level::{Engine, Level};
+use entrain_runner::results::{ResultsFile, Row};
+use entrain_runner::run::{RunOptions, run};
+use entrain_runner::scenario::{Override, load, load_with};
+use entrain_runner::sink::Sink;
+use entrain_runner::studies::impact_entrain::{
+    Aim, Geometry, Hit, ImpactEntrainmentSpec, Impactor, bed_spheres, critical_speed, hit,
+};
+use entrain_runner::studies::{Study, StudySpec};
+use glam::DVec3;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scenario() -> PathBuf {
+    root().join("scenarios/impact_entrainment.ron")
+}
+
+fn spec(ctx_study: &Study) -> ImpactEntrainmentSpec {
+    match ctx_study {
+        Study::ImpactEntrainment(s) => s.clone(),
+        _ => panic!("the shipped scenario's study is an ImpactEntrainment"),
+    }
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("entrain-impact-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Impacts of the study's impactor (an equal steel sphere) at `cases` (aim, angle in degrees,
+/// speed in m/s), with the study's geometry.
+struct Impacts {
+    geometry: Geometry,
+    bed: Vec<(DVec3, f64)>,
+    cases: Vec<(Aim, f64, f64)>,
+}
+
+impl Impacts {
+    fn new(ctx: &Context, spec: &ImpactEntrainmentSpec, cases: Vec<(Aim, f64, f64)>) -> Self {
+        let geometry = spec.geometry(ctx, ctx.placement().grain_centre());
+        let bed = bed_spheres(ctx);
+        Self {
+            geometry,
+            bed,
+            cases,
+        }
+    }
+}
+
+impl SceneUser for Impacts {
+    type Output = Vec<(Aim, f64, f64, Hit, Geometry)>;
+
+    fn with<L: ContactLaw>(self, scene: DemScene<L>) -> Result<Self::Output, RunnerError> {
+        let geometry = self.geometry;
+        let r = geometry.r1;
+        let mut out = vec![];
+        for (aim, angle, speed) in self.cases {
+            let impactor = Impactor {
+                radius: r,
+                density: 7850.0,
+                aim,
+                angle: angle.to_radians(),
+                step: entrain_dem::TimeStep::Auto { safety: 0.8 },
+                coordination: 3,
+            };
+            let h = hit(
+                &scene,
+                &geometry,
+                &self.bed,
+                &impactor,
+                &Level::Crest,
+                speed,
+            )?;
+            out.push((aim, angle, speed, h, geometry));
+        }
+        Ok(out)
+    }
+}
+
+/// The impulse the grain receives is what the impactor loses, once gravity's impulse on the
+/// impactor over the contact and the bed's (when it touches the bed too) are counted: velocity
+/// Verlet's kicks are the trapezoid of the loads, so the budget closes to rounding — a sum of
+/// ~30 steps' terms, each rounded at 1e-16 of |J|, so 1e-12 of |Δp| bounds it. Against the
+/// linear spring–dashpot's known loss: the normal impulse lies between a free grain's
+/// μ (1 + e) v_n (μ the pair's reduced mass, e = exp(−πβ/√(1−β²)) = 0.163 for β = 0.5) and
+/// an immovable one's m₁ (1 + e) v_n: the grain resting on its supports is neither.
+#[test]
+fn delivered_impulse_balances_the_impactor_momentum() {
+    let loaded = load(&scenario()).unwrap();
+    let ctx = &loaded.context;
+    let cases = vec![
+        (Aim::Centre, 10.0, 0.2),
+        (Aim::Centre, 45.0, 0.4),
+        (Aim::Centre, 80.0, 1.0),
+        (Aim::Offset(0.4), 30.0, 0.3),
+        (Aim::Bed(0.9), 30.0, 0.5),
+        (Aim::Bed(0.7), 10.0, 0.5),
+        (Aim::Bed(1.2), 20.0, 1.0),
+    ];
+    let spec = spec(&loaded.scenario.studies[0]);
+    let impacts = Impacts::new(ctx, &spec, cases);
+    let hits = with_scene(ctx, &ctx.law, &ctx.control, impacts).unwrap();
+    let m = ctx.pivot.mass;
+    let beta: f64 = 0.5;
+    let e = (-std::f64::consts::PI * beta / (1.0 - beta * beta).sqrt()).exp();
+    for (aim, angle, speed, h, geometry) in hits {
+        let c = h.contact.expect("the impactor touches the grain");
+        assert!(c.closed, "{aim:?} {angle}°: the first contact ends");
+        assert!(
+            c.residual() < 1e-12,
+            "{aim:?} {angle}°: budget {:e}",
+            c.residual()
+        );
+        let direction = geometry.direction(angle.to_radians());
+        println!(
+            "{aim:?} {angle}° {speed} m/s: J = {} N s, bed {} N s, duration {:.3e} s, peak {:.1} N, residual {:.1e}",
+            c.impulse,
+            c.bed,
+            c.duration,
+            c.peak,
+            c.residual()
+        );
+        if aim == Aim::Centre {
+            // Head-on: no bed contact, so Δp₁ = −J + m₁ g Δt exactly. The normal impulse over
+            // a free grain's μ (1 + e) v: the supports make the grain neither free nor fixed,
+            // so no closed form holds here (the binary one is tested in entrain-dem's
+            // `pair_force`); printed for the record.
+            assert_eq!(
+                c.bed,
+                DVec3::ZERO,
+                "{angle}°: no bed contact on a centre hit"
+            );
+            let j_n = c.impulse.dot(direction);
+            println!(
+                "  J_n / (μ (1 + e) v) = {:.4}",
+                j_n / (0.5 * m * (1.0 + e) * speed)
+            );
+        }
+    }
+}
+
+/// The study's rows on the paper's bed for λ = 0.27 and the crest at two angles.
+fn study_rows(threads: usize, dir: &Path) -> Vec<Row> {
+    let loaded = load_with(
+        &scenario(),
+        &[Override {
+            path: "studies[0].angles_deg".into(),
+            value: "[20.0, 45.0]".into(),
+        }],
+    )
+    .unwrap();
+    let ctx = &loaded.context;
+    let spec = spec(&loaded.scenario.studies[0]);
+    spec.check(ctx).unwrap();
+    let sink = Sink::new(
+        dir.to_path_buf(),
+        ResultsFile::open(&dir.join("results.csv"), false).unwrap(),
+        true,
+    )
+    .with_plots(false);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| spec.run(ctx, &sink)).unwrap().rows
+}
+
+/// Each search converges: the row says so, the impact at v_c (1 + tol) reaches the level (the
+/// bisection closes hi/lo to 1 + tol around v_c = √(lo hi)) and one 2 % slower does not; and
+/// the crest needs a faster impact than λ = 0.27 at every angle. Not v_c / (1 + tol): the DEM's
+/// answer is not monotone just below v_c (at 20°, crest, a scan of 21 speeds in steps of
+/// 0.05 % crossed at −0.45 %, −0.25 % and −0.1 % between fall-backs; docs/results-impact.md),
+/// so 2 % is the margin below, four times that band.
+#[test]
+fn critical_speed_converges_and_is_monotone_in_the_level() {
+    let dir = temp("search");
+    let rows = study_rows(2, &dir);
+    let loaded = load(&scenario()).unwrap();
+    let ctx = &loaded.context;
+    let spec = spec(&loaded.scenario.studies[0]);
+    let tol = spec.tolerance;
+    let speed = |target: &str, angle: &str| {
+        rows.iter()
+            .find(|r| {
+                r.id.engine == Engine::Dem
+                    && r.id.key.contains(target)
+                    && r.id.key.ends_with(&format!("angle={angle}"))
+            })
+            .and_then(|r| {
+                assert!(r.m.converged, "{}", r.id.key);
+                critical_speed(&r.m.note)
+            })
+            .expect("a critical speed")
+    };
+    let mut cases = vec![];
+    for angle in ["20", "45"] {
+        let (low, crest) = (speed("lambda=0.27", angle), speed("crest", angle));
+        assert!(
+            crest > low * 1.2,
+            "{angle}°: crest {crest} vs λ = 0.27 {low}"
+        );
+        let a: f64 = angle.parse().unwrap();
+        cases.push((Aim::Centre, a, crest * (1.0 + tol)));
+        cases.push((Aim::Centre, a, crest * 0.98));
+    }
+    let impacts = Impacts::new(ctx, &spec, cases);
+    let hits = with_scene(ctx, &ctx.law, &ctx.control, impacts).unwrap();
+    for pair in hits.chunks(2) {
+        assert!(
+            pair[0].3.reached,
+            "{}° above v_c: over the crest",
+            pair[0].1
+        );
+        assert!(
+            !pair[1].3.reached,
+            "{}° 2 % below v_c: falls back",
+            pair[1].1
+        );
+    }
+    // The exact model's row at each point: the rectangular pulse of the impact's contact time.
+    for r in rows.iter().filter(|r| r.id.engine == Engine::Pivot) {
+        assert!(r.m.converged && r.m.t_s.is_some() && r.m.i_norm.is_some());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The shipped scenario, run whole on one thread and on two: the same `results.csv` but for the
+/// wall times.
+#[test]
+fn results_are_identical_on_one_and_two_threads() {
+    let loaded = load(&scenario()).unwrap();
+    let mut files = vec![];
+    for threads in [1, 2] {
+        let dir = temp(&format!("threads{threads}"));
+        let options = RunOptions {
+            out: Some(dir.clone()),
+            force: true,
+            quiet: true,
+            threads,
+            ..RunOptions::default()
+        };
+        run(&loaded, &options).unwrap();
+        let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let wall = header.iter().position(|c| *c == "wall_s").unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let rows: Vec<Vec<String>> = reader
+            .records()
+            .map(|r| {
+                let r = r.unwrap();
+                r.iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != wall)
+                    .map(|(_, c)| c.to_string())
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows.len(), 20, "2 levels × 5 angles × (DEM, exact model)");
+        files.push(rows);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert_eq!(files[0], files[1]);
+}
+
+/// Each bad value is refused when the scenario is loaded, naming its field and the valid range.
+#[test]
+fn bad_input_is_refused_naming_the_field() {
+    // (field set, value, field named, part of the message)
+    let cases = [
+        ("angles_deg", "[0.5]", "angles_deg", "[1, 90]"),
+        ("angles_deg", "[]", "angles_deg", "at least one"),
+        (
+            "angles_deg",
+            "[2.0]",
+            "angles_deg",
+            "the impactor would start inside the bed",
+        ),
+        (
+            "angles_deg",
+            "[5.0]",
+            "angles_deg",
+            "would hit the bed before the grain",
+        ),
+        ("impactor_diameter", "1.0", "impactor_diameter", "[0.1, 10]"),
+        ("impactor_density", "0.0", "impactor_density", "[1, 1e5]"),
+        ("aim", "Offset(1.0)", "aim", "(−1, 1)"),
+        ("aim", "Bed(0.0)", "aim", "(0, 10]"),
+        (
+            "aim",
+            "Bed(0.3)",
+            "angles_deg",
+            "meets the grain before the bed",
+        ),
+        ("tolerance", "0.5", "tolerance", "[1e-7, 0.1]"),
+        ("max_speed", "0.0", "max_speed", "(0, 1000]"),
+        ("levels", "[Lambda(2.0)]", "levels", "[1e-6, 1]"),
+        ("levels", "[]", "levels", "at least one"),
+    ];
+    for (field, value, named, range) in cases {
+        let set = Override {
+            path: format!("studies[0].{field}"),
+            value: value.into(),
+        };
+        let message = match load_with(&scenario(), &[set]) {
+            Ok(_) => panic!("{field} = {value} accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            message.contains(&format!("studies[0].{named}")) && message.contains(range),
+            "{field} = {value}: {message}"
+        );
+    }
+}
+
+/// The context is the paper's: the test's geometry stands on it.
+#[test]
+fn the_scenario_is_the_papers_bed_and_law() {
+    let loaded = load(&scenario()).unwrap();
+    let ctx: &Context = &loaded.context;
+    assert!((ctx.placement().grain_diameter() - 0.008).abs() < 1e-15);
+    assert!((ctx.density - 7850.0).abs() < 1e-12);
+}
