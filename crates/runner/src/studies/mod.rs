@@ -7,6 +7,7 @@ pub mod convergence;
 pub mod electromagnet;
 pub mod impact;
 pub mod impact_entrain;
+pub mod record;
 pub mod run;
 pub mod sweep;
 pub mod theory;
@@ -80,6 +81,8 @@ pub enum Study {
     /// A saltating grain's impact on the resting grain: the critical impact speed per level and
     /// angle, and the impulse it delivered against the impulse criterion.
     ImpactEntrainment(impact_entrain::ImpactEntrainmentSpec),
+    /// A force or flow record driving the pocket; its events judged by the criteria.
+    Record(record::RecordSpec),
 }
 
 impl Study {
@@ -94,6 +97,7 @@ impl Study {
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
             Study::ImpactEntrainment(s) => s,
+            Study::Record(s) => s,
         }
     }
 
@@ -113,6 +117,7 @@ impl Study {
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
             Study::ImpactEntrainment(_) => "ImpactEntrainment",
+            Study::Record(_) => "Record",
         }
     }
 }
