@@ -15,7 +15,7 @@ use entrain_runner::run::{RunOptions, run};
 use entrain_runner::scenario::{Override, load, load_with};
 use entrain_runner::sink::Sink;
 use entrain_runner::studies::impact_entrain::{
-    Aim, Geometry, Hit, ImpactEntrainmentSpec, Impactor, bed_spheres, critical_speed, hit,
+    Aim, Geometry, Hit, ImpactEntrainmentSpec, Impactor, bed_spheres, hit,
 };
 use entrain_runner::studies::{Study, StudySpec};
 use glam::DVec3;
@@ -154,14 +154,146 @@ fn delivered_impulse_balances_the_impactor_momentum() {
     }
 }
 
+/// The study's own impact code (`hit`: the approach, the step-by-step contact window, the
+/// impactor's budget) on a grain floating alone — no bed, no gravity — so that the binary
+/// linear spring–dashpot impact has its closed form: the impulse along the line of centres is
+/// J = μ (1 + e) v_n, μ = m₀ m₁/(m₀ + m₁) the pair's reduced mass (the dashpot's contact mass,
+/// c = 2 β √(μ k)), e = exp(−πβ/√(1−β²)) = 0.163 for Table 1's β = 0.5 with the dashpot free
+/// to pull. Equal and unequal impactors, head-on and off-centre (an offset path: the normal
+/// component is the closed form's — the line of centres turns by ~v t_c/(r₀ + r₁) ≈ 1e-3 rad
+/// during the contact, a 1e-6 effect — and friction acts across it).
+///
+/// Tolerances. The budget Δp₁ = −J closes to rounding (no gravity, no bed: the kicks are the
+/// trapezoid of the pair force, the sums taken in another order), 1e-12. Against the closed
+/// form: the dashpot's force jumps by c v_n where the contact opens and by about c e v_n where
+/// it closes, and the step places each jump within one step, so the discrete impulse may
+/// differ by up to c (1 + e) v_n dt; over μ (1 + e) v_n that is 2 β ω dt, ω = √(k/μ). The test
+/// runs at a fine step (safety 0.1) so the bound is a few per cent and still meaningful.
+#[test]
+fn delivered_impulse_on_a_free_grain_is_the_binary_impact() {
+    use entrain_contact::{LawVisitor, LinearDamping, NormalSpec, Tension};
+    use entrain_dem::{FixedSpheres, TimeStep};
+
+    let loaded = load(&scenario()).unwrap();
+    let ctx = &loaded.context;
+    let NormalSpec::Linear {
+        stiffness: k,
+        damping: LinearDamping::CriticalRatio(beta),
+        tension: Tension::Allowed,
+        ..
+    } = ctx.law.normal
+    else {
+        panic!("the shipped scenario uses Table 1's linear law with a pulling dashpot")
+    };
+    let e = (-std::f64::consts::PI * beta / (1.0 - beta * beta).sqrt()).exp();
+
+    struct Free<'a> {
+        ctx: &'a Context,
+        spec: ImpactEntrainmentSpec,
+        // (impactor radius, density, aim, angle in degrees, speed m/s)
+        cases: Vec<(f64, f64, Aim, f64, f64)>,
+    }
+    impl LawVisitor for Free<'_> {
+        type Output = Vec<(Hit, f64, f64, f64, DVec3, DVec3)>;
+        fn visit<L: ContactLaw>(self, law: L) -> Self::Output {
+            let ctx = self.ctx;
+            let mut scene = entrain_runner::dem::build(law.clone(), ctx, &ctx.control).unwrap();
+            let grain = ctx.placement().grain_centre();
+            let r0 = 0.5 * ctx.placement().grain_diameter();
+            let mut alone = entrain_dem::Engine::new(
+                law,
+                FixedSpheres::new(vec![], vec![]),
+                DVec3::ZERO,
+                TimeStep::Auto { safety: 0.1 },
+            );
+            alone.add_sphere(grain, r0, ctx.density);
+            alone.resolve().unwrap();
+            scene.engine = alone;
+            // Followed briefly after the contact: the grain flies off and nothing decides.
+            scene.max_time = 0.05;
+            let mut out = vec![];
+            for (r1, rho1, aim, angle, speed) in self.cases {
+                let geometry = Geometry {
+                    r1,
+                    gravity: 0.0,
+                    ..self.spec.geometry(ctx, grain)
+                };
+                let impactor = Impactor {
+                    radius: r1,
+                    density: rho1,
+                    aim,
+                    angle: angle.to_radians(),
+                    step: TimeStep::Auto { safety: 0.1 },
+                    coordination: 1,
+                };
+                let h = hit(&scene, &geometry, &[], &impactor, &Level::Crest, speed).unwrap();
+                let m0 = scene.engine.mass(0);
+                let m1 = rho1 * 4.0 / 3.0 * std::f64::consts::PI * r1 * r1 * r1;
+                // The line of centres at the touch: from the impactor's aim point to the grain.
+                let path = geometry.approach(aim, impactor.angle, speed);
+                let n = (grain - path.touch).normalize();
+                out.push((h, m0, m1, speed, n, path.velocity));
+            }
+            out
+        }
+    }
+    let spec = spec(&loaded.scenario.studies[0]);
+    let r = 0.5 * ctx.placement().grain_diameter();
+    let cases = vec![
+        (r, 7850.0, Aim::Centre, 30.0, 0.5),
+        (0.5 * r, 2650.0, Aim::Centre, 60.0, 2.0),
+        (2.0 * r, 7850.0, Aim::Centre, 10.0, 0.2),
+        (r, 7850.0, Aim::Offset(0.3), 20.0, 1.0),
+    ];
+    let hits = ctx
+        .law
+        .build(Free {
+            ctx,
+            spec,
+            cases: cases.clone(),
+        })
+        .unwrap();
+    for ((h, m0, m1, _speed, n, velocity), case) in hits.into_iter().zip(cases) {
+        let c = h.contact.expect("the impactor touches the grain");
+        assert!(c.closed, "{case:?}: the contact ends");
+        assert_eq!(c.bed, DVec3::ZERO, "{case:?}: no bed");
+        assert!(
+            (c.impactor_dp + c.impulse).length() <= 1e-12 * c.impulse.length(),
+            "{case:?}: Δp₁ {} vs −J {}",
+            c.impactor_dp,
+            -c.impulse
+        );
+        let mu = m0 * m1 / (m0 + m1);
+        let v_n = velocity.dot(n);
+        let expected = mu * (1.0 + e) * v_n;
+        let j_n = c.impulse.dot(n);
+        let omega = (k / mu).sqrt();
+        let bound = 2.0 * beta * omega * h.dt;
+        let gap = j_n / expected - 1.0;
+        println!(
+            "{case:?}: J_n {j_n:e} N s vs μ(1+e)v_n {expected:e}: {gap:+.2e} (bound {bound:.2e}); \
+             duration {:.3e} s vs closed form {:.3e} s",
+            c.duration,
+            std::f64::consts::PI / (omega * (1.0 - beta * beta).sqrt())
+        );
+        assert!(gap.abs() <= bound, "{case:?}: {gap:e} over {bound:e}");
+    }
+}
+
 /// The study's rows on the paper's bed for λ = 0.27 and the crest at two angles.
 fn study_rows(threads: usize, dir: &Path) -> Vec<Row> {
     let loaded = load_with(
         &scenario(),
-        &[Override {
-            path: "studies[0].angles_deg".into(),
-            value: "[20.0, 45.0]".into(),
-        }],
+        &[
+            Override {
+                path: "studies[0].angles_deg".into(),
+                value: "[20.0, 45.0]".into(),
+            },
+            Override {
+                path: "studies[0].levels".into(),
+                value: "[Lambda(0.27), Crest]".into(),
+            },
+        ],
     )
     .unwrap();
     let ctx = &loaded.context;
@@ -180,12 +312,15 @@ fn study_rows(threads: usize, dir: &Path) -> Vec<Row> {
     pool.install(|| spec.run(ctx, &sink)).unwrap().rows
 }
 
-/// Each search converges: the row says so, the impact at v_c (1 + tol) reaches the level (the
-/// bisection closes hi/lo to 1 + tol around v_c = √(lo hi)) and one 2 % slower does not; and
-/// the crest needs a faster impact than λ = 0.27 at every angle. Not v_c / (1 + tol): the DEM's
-/// answer is not monotone just below v_c (at 20°, crest, a scan of 21 speeds in steps of
-/// 0.05 % crossed at −0.45 %, −0.25 % and −0.1 % between fall-backs; docs/results-impact.md),
-/// so 2 % is the margin below, four times that band.
+/// Each search converges, and the speed it finds separates reaching from falling back: the
+/// row says it converged, an impact 5 % faster than v_c reaches the level and one 5 % slower
+/// does not; and the crest needs a faster impact than λ = 0.27 at every angle (monotone in the
+/// level). Why 5 % and not the search's tolerance: the DEM's answer is not monotone in the
+/// speed right at v_c. A scan of the crest at 41 speeds 0.5 % apart (docs/records.md) found, at
+/// 20°, the λ reached jittering by ~1 % between neighbouring speeds (a miss at +0.2 % of v_c,
+/// λ = 0.9992), and at 45° an isolated crossing at −2.5 % with misses from −2 % to −1 %, each
+/// miss a run in which the impactor touched the grain a second time. 5 % is twice the widest
+/// such band.
 #[test]
 fn critical_speed_converges_and_is_monotone_in_the_level() {
     let dir = temp("search");
@@ -193,7 +328,6 @@ fn critical_speed_converges_and_is_monotone_in_the_level() {
     let loaded = load(&scenario()).unwrap();
     let ctx = &loaded.context;
     let spec = spec(&loaded.scenario.studies[0]);
-    let tol = spec.tolerance;
     let speed = |target: &str, angle: &str| {
         rows.iter()
             .find(|r| {
@@ -203,7 +337,7 @@ fn critical_speed_converges_and_is_monotone_in_the_level() {
             })
             .and_then(|r| {
                 assert!(r.m.converged, "{}", r.id.key);
-                critical_speed(&r.m.note)
+                r.m.impact_speed
             })
             .expect("a critical speed")
     };
@@ -215,20 +349,20 @@ fn critical_speed_converges_and_is_monotone_in_the_level() {
             "{angle}°: crest {crest} vs λ = 0.27 {low}"
         );
         let a: f64 = angle.parse().unwrap();
-        cases.push((Aim::Centre, a, crest * (1.0 + tol)));
-        cases.push((Aim::Centre, a, crest * 0.98));
+        cases.push((Aim::Centre, a, crest * 1.05));
+        cases.push((Aim::Centre, a, crest * 0.95));
     }
     let impacts = Impacts::new(ctx, &spec, cases);
     let hits = with_scene(ctx, &ctx.law, &ctx.control, impacts).unwrap();
     for pair in hits.chunks(2) {
         assert!(
             pair[0].3.reached,
-            "{}° above v_c: over the crest",
+            "{}° 5 % above v_c: over the crest",
             pair[0].1
         );
         assert!(
             !pair[1].3.reached,
-            "{}° 2 % below v_c: falls back",
+            "{}° 5 % below v_c: falls back",
             pair[1].1
         );
     }
@@ -239,11 +373,24 @@ fn critical_speed_converges_and_is_monotone_in_the_level() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The shipped scenario, run whole on one thread and on two: the same `results.csv` but for the
-/// wall times.
+/// End to end: the shipped scenario through the runner (as `entrain run` does), cut to two
+/// angles and two levels so that it runs in seconds, on one thread and on two: the same
+/// `results.csv` but for the wall times, every DEM row with its angle and critical speed in
+/// their columns and the exact model's row beside it, and the two figures written.
 #[test]
-fn results_are_identical_on_one_and_two_threads() {
-    let loaded = load(&scenario()).unwrap();
+fn end_to_end_run_of_the_shipped_scenario() {
+    let set = |path: &str, value: &str| Override {
+        path: format!("studies[0].{path}"),
+        value: value.into(),
+    };
+    let loaded = load_with(
+        &scenario(),
+        &[
+            set("angles_deg", "[20.0, 45.0]"),
+            set("levels", "[Lambda(0.27), Crest]"),
+        ],
+    )
+    .unwrap();
     let mut files = vec![];
     for threads in [1, 2] {
         let dir = temp(&format!("threads{threads}"));
@@ -255,23 +402,46 @@ fn results_are_identical_on_one_and_two_threads() {
             ..RunOptions::default()
         };
         run(&loaded, &options).unwrap();
+        for figure in ["impact_speed_impact", "impact_impulse_impact"] {
+            for ext in ["svg", "png"] {
+                let f = dir.join(format!("{figure}.{ext}"));
+                assert!(f.metadata().unwrap().len() > 0, "{}", f.display());
+            }
+        }
         let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-        let wall = header.iter().position(|c| *c == "wall_s").unwrap();
+        let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+        let (wall, engine, angle, speed) = (
+            col("wall_s"),
+            col("engine"),
+            col("angle_deg"),
+            col("impact_speed_m_s"),
+        );
         let mut reader = csv::Reader::from_reader(text.as_bytes());
         let rows: Vec<Vec<String>> = reader
             .records()
-            .map(|r| {
-                let r = r.unwrap();
-                r.iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != wall)
-                    .map(|(_, c)| c.to_string())
-                    .collect()
-            })
+            .map(|r| r.unwrap().iter().map(|c| c.to_string()).collect())
             .collect();
-        assert_eq!(rows.len(), 20, "2 levels × 5 angles × (DEM, exact model)");
-        files.push(rows);
+        assert_eq!(rows.len(), 8, "2 levels × 2 angles × (DEM, exact model)");
+        for r in &rows {
+            let a: f64 = r[angle].parse().unwrap();
+            assert!(a == 20.0 || a == 45.0, "{r:?}");
+            if r[engine] == "dem" {
+                let v: f64 = r[speed].parse().unwrap();
+                assert!(v > 0.0 && v < 20.0, "{r:?}");
+            } else {
+                assert_eq!(r[engine], "pivot");
+                assert!(r[speed].is_empty());
+            }
+        }
+        files.push(
+            rows.into_iter()
+                .map(|mut r| {
+                    r.remove(wall);
+                    r
+                })
+                .collect::<Vec<_>>(),
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
     assert_eq!(files[0], files[1]);

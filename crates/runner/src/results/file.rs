@@ -99,6 +99,7 @@ impl Stored {
                 c,
                 confusion,
                 entrainments: n("entrainments")?,
+                impact_speed: f("impact_speed_m_s")?,
                 wall_s: col("wall_s").parse().ok()?,
                 note: col("note").into(),
             },

@@ -16,7 +16,7 @@ use crate::level::{Engine, Level};
 
 /// The column names of `results.csv`, in order; each is documented with its unit in
 /// `docs/scenarios.md`. An empty cell is "not computed" (or does not apply to the row).
-pub const COLUMNS: [&str; 35] = [
+pub const COLUMNS: [&str; 37] = [
     "study",
     "kind",
     "engine",
@@ -49,6 +49,8 @@ pub const COLUMNS: [&str; 35] = [
     "false_alarms",
     "correct_rejections",
     "entrainments",
+    "angle_deg",
+    "impact_speed_m_s",
     "wall_s",
     "key",
     "note",
@@ -131,8 +133,8 @@ pub enum Case {
     },
     /// The magnet constant fitted to the force fits.
     FitC,
-    /// A saltating grain's impact at this angle below the horizontal (degrees); its critical
-    /// speed is in the row's `note` (`v_c=… m/s`), since `results.csv` has no column for it.
+    /// A saltating grain's impact at this angle below the horizontal (degrees, the
+    /// `angle_deg` column); its critical speed is the row's `impact_speed_m_s`.
     ImpactAngle {
         /// The angle (degrees).
         angle_deg: f64,
@@ -297,6 +299,8 @@ pub struct Measured {
     pub confusion: Option<Confusion>,
     /// Entrainments seen when a record drove a model (the Record study).
     pub entrainments: Option<usize>,
+    /// A critical impact speed (m/s; the Impact-entrainment study).
+    pub impact_speed: Option<f64>,
     /// Wall-clock time of this row (s).
     pub wall_s: f64,
     /// Free text.
@@ -380,6 +384,11 @@ impl Row {
             count(m.confusion.map(|c| c.false_alarms)),
             count(m.confusion.map(|c| c.correct_rejections)),
             count(m.entrainments),
+            pick(|c| match c {
+                Case::ImpactAngle { angle_deg } => Some(*angle_deg),
+                _ => None,
+            }),
+            number(m.impact_speed),
             format!("{:.6}", m.wall_s),
             id.key.clone(),
             m.note.clone(),

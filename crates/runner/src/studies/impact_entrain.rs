@@ -1,10 +1,11 @@
 //! The Impact-entrainment study (issue 12, part 2): a second, mobile grain — a saltating grain —
 //! arrives at a given speed and angle below the horizontal, along the pocket's flow, and hits the
 //! resting grain (or the bed just upstream of it) in the scenario's settled DEM scene. For each
-//! level and angle the critical impact speed is found by bracket and bisection on the DEM's
-//! answer, and at that speed the impulse the contact delivered to the grain is recorded next to
-//! the exact rolling model's critical impulse of a rectangular pulse of the contact's duration.
-//! `docs/records-impact.md` states the conventions.
+//! level and angle the critical impact speed is found by the runner's threshold search on the
+//! DEM's answer (interpolating the height the grain reached, with bisection as its safeguard),
+//! and at that speed the impulse the contact delivered to the grain is recorded next to the
+//! exact rolling model's critical impulse of a rectangular pulse of the contact's duration.
+//! `docs/records.md` ("A saltating grain's impact") states the conventions.
 
 mod figures;
 mod trial;
@@ -23,9 +24,9 @@ use crate::context::Context;
 use crate::dem::{DemScene, SceneUser, with_scene};
 use crate::level::{Engine, Level};
 use crate::limits::Plan;
-use crate::response::{Exact, Given, Response, SEARCH_TRIALS};
+use crate::response::{Exact, Given, Response, SEARCH_TRIALS, Trial};
 use crate::results::{Case, Id, Kind, Measured, Observed, Row};
-use crate::search::bracket_and_bisect;
+use crate::search::{bar, search};
 use crate::sink::{Sink, since};
 
 /// The impact-entrainment study.
@@ -422,12 +423,25 @@ impl ImpactEntrainmentSpec {
         let e_t = rolling_direction(ctx, grain);
         let bed = bed_spheres(ctx);
         let guess = self.guess(ctx, &geometry, &impactor, &p.level, e_t)?;
-        let found = bracket_and_bisect(guess, self.tolerance, |v| {
+        let pockets = matches!(p.level, Level::Pockets { .. });
+        let found = search(guess, self.tolerance, bar(&p.level), |v| {
             if v > self.max_speed {
                 // Not tried: reported as out of reach below max_speed.
-                return Ok(false);
+                return Ok(Trial {
+                    reached: false,
+                    height: None,
+                    cleared: None,
+                    friction: None,
+                });
             }
-            Ok(hit(scene, &geometry, &bed, &impactor, &p.level, v)?.reached)
+            let h = hit(scene, &geometry, &bed, &impactor, &p.level, v)?;
+            Ok(Trial {
+                reached: h.reached,
+                height: Some(h.height),
+                // Pockets: the highest crest on the way is the bar the other trials must clear.
+                cleared: (h.reached && pockets).then_some(h.lambda),
+                friction: None,
+            })
         })?;
         if !found.converged || found.value > self.max_speed {
             return Ok(Measured {
@@ -504,6 +518,7 @@ impl ImpactEntrainmentSpec {
                 runs,
                 dt_s: Some(h.dt),
                 wall_s: since(t0),
+                impact_speed: Some(v_c),
                 note: format!("v_c={v_c:e} m/s; angle {}°; no contact at v_c", p.angle_deg),
                 ..Measured::default()
             });
@@ -555,14 +570,10 @@ impl ImpactEntrainmentSpec {
             runs,
             dt_s: Some(h.dt),
             error: Some(j_eq / i_crit - 1.0),
+            impact_speed: Some(v_c),
             wall_s: since(t0),
             note,
             ..Measured::default()
         })
     }
-}
-
-/// The critical speed (m/s) written at the start of a DEM row's note, `v_c=<speed> m/s`.
-pub fn critical_speed(note: &str) -> Option<f64> {
-    note.strip_prefix("v_c=")?.split(' ').next()?.parse().ok()
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use entrain_plot::{Axis, Dash, Figure, LegendPosition, Marker, Series};
 
-use super::{ImpactEntrainmentSpec, critical_force, critical_speed};
+use super::{ImpactEntrainmentSpec, critical_force};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::level::{Engine, Level};
@@ -59,7 +59,7 @@ fn speed_figure(spec: &ImpactEntrainmentSpec, dem: &[&Row]) -> Figure {
     );
     for (i, level) in spec.levels.iter().enumerate() {
         let (x, y): (Vec<f64>, Vec<f64>) = of_level(dem, level)
-            .filter_map(|r| Some((angle(r)?, critical_speed(&r.m.note)?)))
+            .filter_map(|r| Some((angle(r)?, r.m.impact_speed?)))
             .unzip();
         if !x.is_empty() {
             fig.push(

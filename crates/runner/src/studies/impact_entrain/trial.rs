@@ -212,6 +212,10 @@ pub struct Hit {
     pub crossed: bool,
     /// Largest λ.
     pub lambda: f64,
+    /// How high the grain's energy took it, as λ, for the threshold search (continuous
+    /// through the threshold, as [`crate::response::Trial::height`]): its highest λ plus the
+    /// kinetic energy it still had there over the climb energy.
+    pub height: f64,
     /// Pockets passed.
     pub pockets: usize,
     /// The first contact with the grain, if the impactor touched it.
@@ -306,6 +310,7 @@ pub fn hit<L: ContactLaw>(
             reached: false,
             crossed,
             lambda,
+            height: lambda,
             pockets: 0,
             contact: None,
             later_contacts: 0,
@@ -337,10 +342,17 @@ pub fn hit<L: ContactLaw>(
         crossed,
         pockets: Some(out.pockets),
     };
+    // As the DEM's own trials: a run stopped for want of energy short of the crest reports
+    // what it could still reach; otherwise the highest point and the energy it had there.
+    let height = match out.energy_left {
+        Some(left) if !crossed => left.max(lambda),
+        _ => lambda.max(out.lambda_max + out.peak_reserve),
+    };
     Ok(Hit {
         reached: answer.reached(level),
         crossed,
         lambda: answer.lambda,
+        height,
         pockets: out.pockets,
         contact: Some(w.c),
         later_contacts,
