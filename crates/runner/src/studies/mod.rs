@@ -6,6 +6,7 @@
 pub mod convergence;
 pub mod electromagnet;
 pub mod impact;
+pub mod impact_entrain;
 pub mod record;
 pub mod run;
 pub mod sweep;
@@ -84,6 +85,9 @@ pub enum Study {
     Convergence(convergence::ConvergenceSpec),
     /// Single impacts (Chung & Ooi's benchmarks), with their own Hertz–Mindlin law.
     Impact(impact::ImpactSpec),
+    /// A saltating grain's impact on the resting grain: the critical impact speed per level and
+    /// angle, and the impulse it delivered against the impulse criterion.
+    ImpactEntrainment(impact_entrain::ImpactEntrainmentSpec),
     /// A force or flow record driving the pocket; its events judged by the criteria.
     Record(record::RecordSpec),
 }
@@ -99,6 +103,7 @@ impl Study {
             Study::Electromagnet(s) => s,
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
+            Study::ImpactEntrainment(s) => s,
             Study::Record(s) => s,
         }
     }
@@ -118,6 +123,7 @@ impl Study {
             Study::Electromagnet(_) => "Electromagnet",
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
+            Study::ImpactEntrainment(_) => "ImpactEntrainment",
             Study::Record(_) => "Record",
         }
     }
