@@ -320,8 +320,6 @@ const SCAN_HIGH_WEIGHTS: f64 = 1000.0;
 pub fn fit_force(pivot: &Pivot, samples: &[(f64, f64, f64)], duration: f64) -> Result<ForceFit> {
     check_samples(samples)?;
     positive("duration", duration)?;
-    let threshold = pivot.static_threshold() * pivot.weight;
-    positive("static threshold force", threshold)?;
     let times: Vec<f64> = samples.iter().map(|s| s.0).collect();
     let cost = |force: f64| -> Result<f64> {
         let predicted = predicted_positions(pivot, force, duration, &times)?;
@@ -331,6 +329,23 @@ pub fn fit_force(pivot: &Pivot, samples: &[(f64, f64, f64)], duration: f64) -> R
             .map(|(&(_, x, z), &(px, pz))| (x - px).powi(2) + (z - pz).powi(2))
             .sum())
     };
+    let (force, sum) = minimise_over_force(pivot, cost)?;
+    Ok(ForceFit {
+        force,
+        rms: (sum / samples.len() as f64).sqrt(),
+    })
+}
+
+/// The force (N) minimising `cost` (a sum of squares), and that sum: the cost is scanned over
+/// F/F_s − 1 from 1e-4 to 1000 W/F_s on a logarithmic grid, and the best scan point's
+/// neighbours bracket Brent's minimiser, run to 1e-10 relative in F (shared by the trajectory
+/// fits of this module and of [`crate::pulse_fit`]).
+pub(crate) fn minimise_over_force(
+    pivot: &Pivot,
+    cost: impl Fn(f64) -> Result<f64>,
+) -> Result<(f64, f64)> {
+    let threshold = pivot.static_threshold() * pivot.weight;
+    positive("static threshold force", threshold)?;
     let (lo, hi) = (
         SCAN_LOW_EXCESS.ln(),
         (SCAN_HIGH_WEIGHTS * pivot.weight / threshold - 1.0).ln(),
@@ -360,14 +375,10 @@ pub fn fit_force(pivot: &Pivot, samples: &[(f64, f64, f64)], duration: f64) -> R
     };
     let b = force_at(best.0 + 1);
     let (force, sum) = brent_min(cost, a, b, 1e-10)?;
-    let (force, sum) = if sum <= best.1 {
+    Ok(if sum <= best.1 {
         (force, sum)
     } else {
         (force_at(best.0), best.1)
-    };
-    Ok(ForceFit {
-        force,
-        rms: (sum / samples.len() as f64).sqrt(),
     })
 }
 

@@ -10,6 +10,8 @@
 //! - [`forcing`]: pulses of standard shapes and tabulated force records.
 //! - [`impulse`]: impulse events of a force record (paper Eq. 1) and a seeded synthetic record.
 //! - [`electromagnet`]: the electromagnet experiment's forward model and its fits (paper §3).
+//! - [`pulse_fit`]: a pulse of unknown duration fitted to a tracked trajectory, and the
+//!   standard errors of the trajectory fits.
 //! - [`stats`]: the Student-t distribution behind the fits' confidence intervals.
 //!
 //! ```
@@ -32,6 +34,7 @@ pub mod exact;
 pub mod forcing;
 pub mod geometry;
 pub mod impulse;
+pub mod pulse_fit;
 pub mod reference;
 pub mod stats;
 
