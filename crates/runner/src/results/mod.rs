@@ -65,6 +65,8 @@ pub enum Kind {
     Impact,
     /// The virtual electromagnet experiment.
     Electromagnet,
+    /// Fits to tracked trajectories (user data).
+    Tracked,
 }
 
 impl Kind {
@@ -78,6 +80,7 @@ impl Kind {
             Kind::Convergence => "convergence",
             Kind::Impact => "impact",
             Kind::Electromagnet => "electromagnet",
+            Kind::Tracked => "tracked",
         }
     }
 }
@@ -119,6 +122,11 @@ pub enum Case {
     },
     /// The magnet constant fitted to the force fits.
     FitC,
+    /// A pulse fitted to a tracked trajectory (a file of user data), with its voltage if given.
+    Track {
+        /// The voltage (V), when the shot has one.
+        voltage: Option<f64>,
+    },
 }
 
 impl Case {
@@ -131,6 +139,7 @@ impl Case {
             Case::Shot { .. } => "shot",
             Case::FitForce { .. } => "fit_force",
             Case::FitC => "fit_c",
+            Case::Track { .. } => "track",
         }
     }
 
@@ -289,6 +298,7 @@ impl Row {
             }),
             pick(|c| match c {
                 Case::Shot { voltage } | Case::FitForce { voltage } => Some(*voltage),
+                Case::Track { voltage } => *voltage,
                 _ => None,
             }),
             number(c.map(|c| c.0)),

@@ -10,6 +10,7 @@ pub mod run;
 pub mod sweep;
 pub mod theory;
 pub mod threshold;
+pub mod tracked;
 
 use serde::{Deserialize, Serialize};
 
@@ -76,6 +77,8 @@ pub enum Study {
     Convergence(convergence::ConvergenceSpec),
     /// Single impacts (Chung & Ooi's benchmarks), with their own Hertz–Mindlin law.
     Impact(impact::ImpactSpec),
+    /// Pulses fitted to tracked trajectories (CSV files of user data), and c of F = c V².
+    Tracked(tracked::TrackedSpec),
 }
 
 impl Study {
@@ -89,6 +92,7 @@ impl Study {
             Study::Electromagnet(s) => s,
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
+            Study::Tracked(s) => s,
         }
     }
 
@@ -107,6 +111,7 @@ impl Study {
             Study::Electromagnet(_) => "Electromagnet",
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
+            Study::Tracked(_) => "Tracked",
         }
     }
 }

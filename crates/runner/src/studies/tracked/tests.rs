@@ -1,0 +1,3 @@
+//! The Tracked study's unit tests: field validation.
+
+use super::*;
