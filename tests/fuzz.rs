@@ -193,9 +193,13 @@ fn files(dir: &Path, skip: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// One input to mutate: its name, its text and, for a bed or law file, the scenario (name and
+/// text) that reads it.
+type Input = (String, String, Option<(String, String)>);
+
 /// The inputs: each shipped scenario with its law and bed paths made absolute, and each bed and
 /// law file under a scenario that uses it.
-fn inputs() -> Vec<(String, String, Option<(String, String)>)> {
+fn inputs() -> Vec<Input> {
     let s = root().join("scenarios");
     let absolute = |text: &str| {
         text.replace(
@@ -204,6 +208,12 @@ fn inputs() -> Vec<(String, String, Option<(String, String)>)> {
         )
         .replace("Path(\"beds/", &format!("Path(\"{}/beds/", s.display()))
         .replace("Some(\"../out/paper\")", "None")
+        // The Tracked study's example tracks, so that its mutants reach the CSV reader and
+        // the fits rather than stopping at a missing file.
+        .replace(
+            "file: \"data/tracked/",
+            &format!("file: \"{}/data/tracked/", s.display()),
+        )
     };
     let mut out = vec![];
     let mut names: Vec<PathBuf> = std::fs::read_dir(&s)

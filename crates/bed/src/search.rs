@@ -6,7 +6,8 @@ use glam::{DVec2, DVec3};
 
 use crate::bed::Bed;
 use crate::error::{self, BedError, Result, SphereId};
-use crate::grid::Grid;
+use crate::grid::{Grid, try_grid};
+use crate::limits::{MAX_GRAIN_RATIO, MAX_POCKET_VISITS, MIN_GRAIN_RATIO, unit_hint};
 use crate::overlap::OVERLAP_TOLERANCE;
 use crate::pocket::{INSIDE_TOLERANCE, Orientation, Pocket, SAME_REST_TOLERANCE};
 
@@ -14,13 +15,16 @@ use crate::pocket::{INSIDE_TOLERANCE, Orientation, Pocket, SAME_REST_TOLERANCE};
 /// The resting centres are binned in a [`Grid`] and only neighbouring cells are compared, so
 /// this is linear in the number of pockets (an x-sorted sweep was quadratic on aligned layers,
 /// where ~2·ny resting centres share each x).
-fn dedupe(pockets: &mut Vec<Pocket>, tol: f64) {
+fn dedupe(pockets: &mut Vec<Pocket>, tol: f64, field: &str) -> Result<()> {
     let n = pockets.len();
     if n < 2 {
-        return;
+        return Ok(());
     }
-    let grid = Grid::new(n, |i| pockets[i].rest, tol);
-    let mut drop = vec![false; n];
+    let what = "the grid of resting centres that finds pockets listed twice";
+    let grid = try_grid(n, |i| pockets[i].rest, tol, || field.into(), what)?;
+    let mut drop = Vec::new();
+    error::reserve_exact(&mut drop, n, || field.into(), what)?;
+    drop.resize(n, false);
     for i in 0..n {
         let pi = pockets[i].rest;
         grid.query(pi, tol, |j| {
@@ -34,6 +38,7 @@ fn dedupe(pockets: &mut Vec<Pocket>, tol: f64) {
         k += 1;
         !drop[k - 1]
     });
+    Ok(())
 }
 
 /// Why a triple is not a pocket (counted for the `NoPocket` report).
@@ -175,51 +180,103 @@ struct Surface<'a> {
 }
 
 impl<'a> Surface<'a> {
-    fn new(bed: &'a Bed, grain_diameter: f64) -> Surface<'a> {
+    /// The grid of every sphere for a grain of diameter `grain_diameter` (the field `field`).
+    fn new(bed: &'a Bed, grain_diameter: f64, field: &str) -> Result<Surface<'a>> {
         let rmax = bed.max_radius();
-        let grid = Grid::new(
+        let grid = try_grid(
             bed.sphere_count(),
             |i| bed.sphere(i).0,
             2.0 * rmax + grain_diameter,
-        );
-        Surface {
+            || field.into(),
+            "the neighbour grid of the pocket search (16 bytes a sphere)",
+        )?;
+        Ok(Surface {
             bed,
             nf: bed.fixed.len(),
             grid,
             rmax,
             r1: 0.5 * grain_diameter,
-        }
+        })
     }
 
     fn centre(&self, i: usize) -> DVec3 {
         self.bed.sphere(i).0
     }
 
+    /// Refuses a search that would visit more than [`MAX_POCKET_VISITS`] spheres, bounded from
+    /// the grid's cell counts before the work is done: without the neighbour lists (`offsets`
+    /// `None`), the visits that list them; with them, those plus, for every pair of a sphere's
+    /// neighbours, the spheres its blocking check can visit. Both reaches, rᵢ + rmax + D and
+    /// (the resting centre being within r₁ + rᵢ of the sphere) 2 (r₁ + rmax), are at most the
+    /// cell edge 2 rmax + D, so each query spans at most the 27 cells around the sphere's.
+    fn check_work(&self, field: &str, offsets: Option<&[usize]>) -> Result<()> {
+        let mut visits: u128 = 0;
+        self.grid.neighbourhoods(|points, around| {
+            for &i in points.iter().filter(|&&i| (i as usize) < self.nf) {
+                let i = i as usize;
+                visits += around as u128;
+                if let Some(o) = offsets {
+                    let k = (o[i + 1] - o[i]) as u128;
+                    visits += k * k.saturating_sub(1) / 2 * (1 + around as u128);
+                }
+            }
+        });
+        if visits <= MAX_POCKET_VISITS {
+            return Ok(());
+        }
+        Err(BedError::TooMany {
+            field: field.into(),
+            what: if offsets.is_none() {
+                "sphere visits to list the neighbours of the pocket search (MAX_POCKET_VISITS: the grain is large for the bed's spheres, or the bed large for the grain)"
+            } else {
+                "sphere visits for the pocket search to examine the triples of neighbours (MAX_POCKET_VISITS: the grain is large for the bed's spheres, or the bed large for the grain)"
+            },
+            count: visits,
+            max: MAX_POCKET_VISITS,
+        })
+    }
+
     fn radius(&self, i: usize) -> f64 {
         self.bed.sphere(i).1
     }
 
-    /// Fixed neighbours j > i closer than rᵢ + rⱼ + D, ascending (CSR).
-    fn neighbours(&self) -> (Vec<usize>, Vec<u32>) {
+    /// Fixed neighbours j > i closer than rᵢ + rⱼ + D, ascending (CSR). Their number grows
+    /// with the grain (≈ 1.8 (D/d + 1)² a sphere of a layer), so the list grows fallibly.
+    fn neighbours(&self, field: &str) -> Result<(Vec<usize>, Vec<u32>)> {
+        let what = "the neighbour lists of the pocket search";
         let d = 2.0 * self.r1;
-        let mut offsets = Vec::with_capacity(self.nf + 1);
+        let mut offsets = Vec::new();
+        error::reserve_exact(&mut offsets, self.nf + 1, || field.into(), what)?;
         let mut adj: Vec<u32> = Vec::new();
         offsets.push(0);
         for i in 0..self.nf {
             let (ci, ri) = (self.centre(i), self.radius(i));
             let from = adj.len();
+            let mut full = false;
             self.grid.query(ci, ri + self.rmax + d, |j| {
                 if j > i && j < self.nf {
                     let reach = ri + self.radius(j) + d;
                     if ci.distance_squared(self.centre(j)) < reach * reach {
-                        adj.push(j as u32);
+                        // Reserve ahead, and stop adding once a reservation has failed.
+                        full = full || (adj.len() == adj.capacity() && adj.try_reserve(1).is_err());
+                        if !full {
+                            adj.push(j as u32);
+                        }
                     }
                 }
             });
+            if full {
+                return Err(error::out_of_memory(
+                    field.into(),
+                    what,
+                    2 * adj.capacity() as u128,
+                    size_of::<u32>(),
+                ));
+            }
             adj[from..].sort_unstable();
             offsets.push(adj.len());
         }
-        (offsets, adj)
+        Ok((offsets, adj))
     }
 
     /// The resting centre on three fixed spheres and the pocket's representative supports, or
@@ -318,16 +375,52 @@ impl<'a> Surface<'a> {
 }
 
 impl Bed {
+    /// The grain must be within [`MIN_GRAIN_RATIO`, `MAX_GRAIN_RATIO`] × the largest fixed
+    /// sphere diameter (the bed has fixed spheres): outside, it is a unit mistake, and a large
+    /// grain makes the pocket search examine ~(ratio)⁴ triples a sphere.
+    fn check_grain_ratio(&self, grain_diameter: f64, field: &str) -> Result<()> {
+        let largest = 2.0 * self.fixed.radii().iter().fold(0.0f64, |a, &b| a.max(b));
+        let (lo, hi) = (MIN_GRAIN_RATIO * largest, MAX_GRAIN_RATIO * largest);
+        if (lo..=hi).contains(&grain_diameter) {
+            return Ok(());
+        }
+        let hint = if grain_diameter > hi {
+            unit_hint(grain_diameter, (lo, hi))
+        } else if (lo..=hi).contains(&(grain_diameter * 1e3)) {
+            format!(
+                "; lengths are in metres: is the bed, whose largest fixed sphere is {largest:?} m across, written in millimetres?"
+            )
+        } else {
+            "; lengths are in metres".into()
+        };
+        Err(BedError::OutOfRange {
+            field: field.into(),
+            value: grain_diameter,
+            valid: format!(
+                "within [{MIN_GRAIN_RATIO}, {MAX_GRAIN_RATIO}] × the largest fixed sphere diameter of the bed ({largest:?} m), i.e. [{lo:?}, {hi:?}] m (MIN_GRAIN_RATIO, MAX_GRAIN_RATIO){hint}"
+            ),
+        })
+    }
+
     /// Every pocket of the bed for a grain of diameter `grain_diameter` (m), ordered by their
     /// support indices. Errors: a bad diameter, no fixed sphere, or no pocket at all (with a
     /// count of why the candidate triples failed).
     pub fn pockets(&self, grain_diameter: f64) -> Result<Vec<Pocket>> {
-        error::positive(|| "grain_diameter".into(), grain_diameter)?;
+        self.pockets_named(grain_diameter, "grain_diameter")
+    }
+
+    /// [`Bed::pockets`], naming the grain diameter `field` in errors (`placement.grain_diameter`
+    /// when a placement asks).
+    pub(crate) fn pockets_named(&self, grain_diameter: f64, field: &str) -> Result<Vec<Pocket>> {
+        error::positive(|| field.into(), grain_diameter)?;
         if self.fixed.is_empty() {
             return Err(BedError::Empty);
         }
-        let surface = Surface::new(self, grain_diameter);
-        let (offsets, adj) = surface.neighbours();
+        self.check_grain_ratio(grain_diameter, field)?;
+        let surface = Surface::new(self, grain_diameter, field)?;
+        surface.check_work(field, None)?;
+        let (offsets, adj) = surface.neighbours(field)?;
+        surface.check_work(field, Some(&offsets))?;
         let nbrs = |i: usize| &adj[offsets[i]..offsets[i + 1]];
         let mut pockets = Vec::new();
         let (mut candidates, mut falls, mut off, mut blocked) = (0, 0, 0, 0);
@@ -342,13 +435,18 @@ impl Bed {
                     candidates += 1;
                     let s = [i, j as usize, k as usize];
                     match surface.rest(s) {
-                        Ok((rest, s)) => pockets.push(Pocket {
-                            supports: s,
-                            centres: s.map(|q| surface.centre(q)),
-                            radii: s.map(|q| surface.radius(q)),
-                            rest,
-                            orientation: surface.orientation(s),
-                        }),
+                        Ok((rest, s)) => error::push(
+                            &mut pockets,
+                            Pocket {
+                                supports: s,
+                                centres: s.map(|q| surface.centre(q)),
+                                radii: s.map(|q| surface.radius(q)),
+                                rest,
+                                orientation: surface.orientation(s),
+                            },
+                            || field.into(),
+                            "the pockets of the bed (152 bytes each, ~2 a sphere of a layer)",
+                        )?,
                         Err(Reject::FallsThrough) => falls += 1,
                         Err(Reject::NotOnAllThree(_)) | Err(Reject::Degenerate) => off += 1,
                         Err(Reject::Blocked(..)) => blocked += 1,
@@ -356,7 +454,7 @@ impl Bed {
                 }
             }
         }
-        dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter);
+        dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter, field)?;
         // A pocket on more than three supports reports its best triple, which need not be the
         // triple that found it: restore the order by supports.
         pockets.sort_by_key(|p| p.supports);
@@ -376,18 +474,32 @@ impl Bed {
     /// (indices into [`Bed::fixed`]), tangent to all three; or why it does not rest there
     /// (falls through, not on all three, blocked by another sphere, collinear supports).
     pub fn rest_position(&self, supports: [usize; 3], grain_diameter: f64) -> Result<DVec3> {
-        error::positive(|| "grain_diameter".into(), grain_diameter)?;
+        self.rest_position_named(supports, grain_diameter, "grain_diameter", "supports")
+    }
+
+    /// [`Bed::rest_position`], naming the grain diameter `field` and the supports
+    /// `supports_field` in errors (a placement's `placement.grain_diameter` and
+    /// `placement.pocket.Supports`).
+    pub(crate) fn rest_position_named(
+        &self,
+        supports: [usize; 3],
+        grain_diameter: f64,
+        field: &str,
+        supports_field: &str,
+    ) -> Result<DVec3> {
+        error::positive(|| field.into(), grain_diameter)?;
         let n = self.fixed.len();
         if let Some(bad) = supports.iter().find(|&&i| i >= n) {
             return Err(BedError::NoSuchPocket {
-                field: "supports".into(),
+                field: supports_field.into(),
                 message: format!("fixed sphere {bad} does not exist: the bed has {n}"),
             });
         }
         if supports[0] == supports[1] || supports[1] == supports[2] || supports[0] == supports[2] {
             return Err(BedError::Degenerate { supports });
         }
-        let surface = Surface::new(self, grain_diameter);
+        self.check_grain_ratio(grain_diameter, field)?;
+        let surface = Surface::new(self, grain_diameter, field)?;
         surface.rest(supports).map(|(p, _)| p).map_err(|r| match r {
             Reject::FallsThrough => BedError::FallsThrough {
                 supports,
@@ -449,7 +561,7 @@ mod tests {
             .filter(|&j| (0..j).all(|i| rests[i].distance(rests[j]) > tol))
             .map(|j| rests[j])
             .collect();
-        dedupe(&mut pockets, tol);
+        dedupe(&mut pockets, tol, "test").unwrap();
         let got: Vec<DVec3> = pockets.iter().map(|p| p.rest).collect();
         assert_eq!(got, keep);
         assert!(got.len() < n);

@@ -1,14 +1,15 @@
 //! The Tracked study's fits through `run`, against known pulses: synthetic tracks of the exact
-//! model computed independently of the fit (one tight run per frame) with seeded tracking
-//! noise, written as a user's files; a DEM trajectory; the shipped scenario, and its resume.
+//! model computed independently of the fit's forward model (one tight run per frame, no
+//! interpolation) with seeded tracking noise, written as a user's files.
 //!
 //! The stated error of each fit is its standard error from the fit's Jacobian (the table's
-//! `f_se_n`, `t_se_s`). That it is the right size is measured, not assumed: the ignored
-//! `monte_carlo_through_the_study` (100 seeds of each design below, σ = 1 % of d) gives the rms
-//! of the standardised errors (F_fit − F)/σ_F and (T_fit − T)/σ_T, and the pivot crate's
-//! `monte_carlo_of_the_pulse_fit` the same for the two-parameter fit alone (0.93–1.09). Each
-//! test asserts |error| < 4 σ: for a Gaussian error a false failure has probability 6e-5, while
-//! a biased fit — a wrong axis, unit, origin or model — is off by many σ.
+//! `f_se_n`, `t_se_s`). That it is the right size is measured, not assumed: `entrain-pivot`'s
+//! ignored `monte_carlo_of_the_pulse_fit` (100 seeds of near-critical shots, σ = 1 % of d, with
+//! and without the fitted offset) gives the rms of the standardised errors (F_fit − F)/σ_F and
+//! (T_fit − T)/σ_T, and `known_durations_state_errors_of_the_right_size` below measures it
+//! for the one-parameter fit. Each test asserts |error| < K = 4 σ: for a Gaussian error a false
+//! failure has probability 6e-5, while a biased fit — a wrong axis, unit, origin or model — is
+//! off by many σ.
 
 mod tracked_common;
 
@@ -17,7 +18,7 @@ use std::path::Path;
 use entrain_pivot::reference::rectangular_duration;
 use entrain_runner::run::{RunOptions, run};
 use entrain_runner::scenario::load;
-use tracked_common::{frames, metres_csv, num, paper, pixels_csv, root, scenario, table, temp};
+use tracked_common::{frames, metres_csv, num, paper, pixels_csv, scenario, table, temp};
 
 /// How many standard errors a fit may be off (see the module's documentation).
 const K: f64 = 4.0;
@@ -202,4 +203,45 @@ fn the_magnet_constant_is_recovered() {
     assert!((fitted - c).abs() < K * se);
     assert!(se < 2e-3 * c, "{se}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The one-parameter fit's stated error measured: 30 seeds of each of the three pulses (σ = 1 %
+/// of d, known durations, the samples from the pulse start to the landing as the study takes
+/// them), through the functions the study calls. The rms of the standardised errors
+/// (F_fit − F)/σ_F must be 1 within ±25 %: over n = 90 fits its sampling spread is
+/// 1/√(2n) = 7.5 %, so the bound is 3.3 of it, while stated errors of the wrong size (a
+/// residual per coordinate mistaken for the 2-D one is off by √2) fail it.
+#[test]
+fn known_durations_state_errors_of_the_right_size() {
+    use entrain_pivot::electromagnet::theta_of_position;
+    use entrain_pivot::impulse::Normal;
+    use entrain_pivot::pulse_fit::{fit_errors, fit_track_force};
+    use tracked_common::{frame_time, truth};
+
+    let (p, _) = paper();
+    let times: Vec<f64> = frames(0).into_iter().map(frame_time).collect();
+    let (mut sum, mut n) = (0.0, 0);
+    for (k, &(fw, t)) in pulses().iter().enumerate() {
+        let f = fw * p.weight;
+        let clean = truth(&p, f, t, &times);
+        let end = clean
+            .iter()
+            .position(|&(x, z)| theta_of_position(&p, x, z) >= p.theta_landing)
+            .map_or(clean.len(), |i| i + 1);
+        for seed in 0..30 {
+            let mut noise = Normal::new(1000 * k as u64 + seed);
+            let samples: Vec<(f64, f64, f64)> = times[..end]
+                .iter()
+                .zip(&clean)
+                .map(|(&tt, &(x, z))| (tt, x + SIGMA * noise.sample(), z + SIGMA * noise.sample()))
+                .collect();
+            let fit = fit_track_force(&p, &samples, t, false).unwrap();
+            let e = fit_errors(&p, &samples, fit.force, t, false, false).unwrap();
+            sum += ((fit.force - f) / e.force).powi(2);
+            n += 1;
+        }
+    }
+    let rms = (sum / f64::from(n)).sqrt();
+    eprintln!("rms of (F_fit − F)/σ_F over {n} fits: {rms:.3}");
+    assert!((rms - 1.0).abs() < 0.25, "{rms}");
 }

@@ -5,10 +5,11 @@
 
 mod tracked_common;
 
-use entrain_pivot::electromagnet::predicted_positions;
+use entrain_pivot::electromagnet::{predicted_positions, theta_of_position};
 use entrain_runner::RunnerError;
 use entrain_runner::run::{RunOptions, run};
 use entrain_runner::scenario::load;
+use entrain_runner::studies::tracked::input::MAX_OFF_CIRCLE;
 use tracked_common::{paper, scenario, temp};
 
 /// A good track in metres (`t_s,x_m,y_m,z_m`, no noise) of F/W = 1.6 for 9 ms: 61 frames at
@@ -261,27 +262,50 @@ fn units_that_do_not_fit_are_refused() {
         "",
         expect(2, 2, "x_m", "from the rolling axis"),
     );
-    // Pixels ten times too large: the grain rolls ten times too far.
+    // A pixel scale 50 times too large: the start of the roll is stretched along the tangent
+    // at rest, off the rolling circle. Which frame is first refused follows from the geometry
+    // (the axis at (R cos θ0, −R sin θ0) from rest): the first more than MAX_OFF_CIRCLE R off,
+    // and it comes before the stretched track reaches the landing angle.
     let (p, _) = paper();
     let times: Vec<f64> = (0..=60).map(|k| f64::from(k) / 2100.0).collect();
+    let moved = predicted_positions(&p, 1.6 * p.weight, 0.009, &times).unwrap();
     let mut px = String::from("frame,u,v\n");
-    for (k, (x, z)) in predicted_positions(&p, 1.6 * p.weight, 0.009, &times)
-        .unwrap()
-        .into_iter()
-        .enumerate()
-    {
+    for (k, (x, z)) in moved.iter().enumerate() {
         px.push_str(&format!(
             "{k},{:.3},{:.3}\n",
             300.0 + x / 2e-5,
             200.0 - z / 2e-5
         ));
     }
+    let k = 1e-3 / 2e-5;
+    let (s0, c0) = p.theta0.sin_cos();
+    let first = moved
+        .iter()
+        .position(|&(x, z)| {
+            let r = (k * x - p.path_radius * c0).hypot(k * z + p.path_radius * s0);
+            (r / p.path_radius - 1.0).abs() > MAX_OFF_CIRCLE
+        })
+        .unwrap();
+    assert!(
+        moved[..first]
+            .iter()
+            .all(|&(x, z)| theta_of_position(&p, k * x, k * z) < p.theta_landing)
+    );
     refused(
         "scale",
         px.as_bytes(),
         "positions: Pixels(scale: 1e-3, u_axis: Downstream, v_axis: Down), clock: Frames(rate: 2100.0), origin: FirstFrame",
-        expect(50, 2, "u", "from the rolling axis"),
+        expect(first + 2, 2, "u", "from the rolling axis"),
     );
+    // The same file at its true scale reads.
+    let dir = temp("true-scale");
+    std::fs::write(dir.join("shot.csv"), &px).unwrap();
+    load(&scenario(
+        &dir,
+        "Tracked((name: \"t\", shots: [(file: \"shot.csv\", duration: Some(0.009))], positions: Pixels(scale: 2e-5, u_axis: Downstream, v_axis: Down), clock: Frames(rate: 2100.0), origin: FirstFrame))",
+        false,
+    ))
+    .unwrap();
 }
 
 #[test]

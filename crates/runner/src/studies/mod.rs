@@ -6,6 +6,7 @@
 pub mod convergence;
 pub mod electromagnet;
 pub mod impact;
+pub mod record;
 pub mod run;
 pub mod sweep;
 pub mod theory;
@@ -79,6 +80,8 @@ pub enum Study {
     Impact(impact::ImpactSpec),
     /// Pulses fitted to tracked trajectories (CSV files of user data), and c of F = c V².
     Tracked(tracked::TrackedSpec),
+    /// A force or flow record driving the pocket; its events judged by the criteria.
+    Record(record::RecordSpec),
 }
 
 impl Study {
@@ -93,6 +96,7 @@ impl Study {
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
             Study::Tracked(s) => s,
+            Study::Record(s) => s,
         }
     }
 
@@ -112,6 +116,7 @@ impl Study {
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
             Study::Tracked(_) => "Tracked",
+            Study::Record(_) => "Record",
         }
     }
 }

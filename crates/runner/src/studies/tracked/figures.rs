@@ -225,9 +225,8 @@ fn fig_phase(ctx: &Context, shown: &[&Fitted<'_>], study: &str) -> Result<Figure
                 .with_marker_scale(0.5),
         );
     }
-    fig.title = format!(
-        "Tracked shots of {study} in phase space: observed (markers, θ′ by a line through 11 frames) and fitted (lines)"
-    );
+    // Short enough for the figure's width; the legend says which is which.
+    fig.title = format!("{study}: phase space, tracked (markers) and fitted (lines)");
     Ok(fig.with_size(1200, 800))
 }
 

@@ -67,7 +67,7 @@ const SMOOTH_FRAMES: usize = 11;
 /// Each (t, θ) smoothed by the least-squares quadratic through the [`SMOOTH_FRAMES`] frames
 /// nearest to it (the first and last windows serve the frames at the ends); the values as they
 /// are when there are fewer frames.
-fn smoothed(points: &[(f64, f64)]) -> Vec<f64> {
+pub(super) fn smoothed(points: &[(f64, f64)]) -> Vec<f64> {
     let n = points.len();
     if n < SMOOTH_FRAMES {
         return points.iter().map(|p| p.1).collect();
@@ -388,7 +388,7 @@ pub(super) fn constant(
     Ok(rows.into_iter().next().map(|row| ConstantRow { fit, row }))
 }
 
-/// One line of `tracked_<name>.csv`: a shot's whole fit (docs/records-tracked.md).
+/// One line of `tracked_<name>.csv`: a shot's whole fit (docs/records.md).
 #[derive(Debug, Serialize)]
 struct TableRow<'a> {
     shot: &'a str,
@@ -423,7 +423,7 @@ struct TableRow<'a> {
 }
 
 /// The standard error of the impulse F T from those of F and T and their correlation.
-fn impulse_se(force: f64, duration: f64, e: &FitErrors) -> f64 {
+pub(super) fn impulse_se(force: f64, duration: f64, e: &FitErrors) -> f64 {
     match (e.duration, e.correlation) {
         (Some(st), Some(r)) => {
             let var = (duration * e.force).powi(2)

@@ -22,9 +22,12 @@ pub const MAX_ROWS: usize = 1_000_000;
 /// m are 1000 times too far and are refused unless the grain moved less than 0.02 d.
 pub const MAX_TRAVEL_DIAMETERS: f64 = 20.0;
 /// Largest distance of a fitted sample from the rolling circle, in path radii R: a rolling
-/// centre stays at R from the axis, the tracking noise moves it a few per cent of d; half of R
-/// off is a wrong unit, scale or origin, not noise.
-pub const MAX_OFF_CIRCLE: f64 = 0.5;
+/// centre stays at R from the axis, and tracking noise moves it a few per cent of d (1 % of d
+/// is 1.2 % of R on the paper's pocket). A pixel scale k times too large (k ≫ 1) stretches the
+/// start of the roll along the tangent at rest: a sample that appears to have turned by Δθ
+/// is then R/cos Δθ from the axis, off by 0.29 R at the paper's landing (Δθ = 39°), so 0.2 R
+/// catches it before the landing ends the fitted samples while leaving 17 % of d for noise.
+pub const MAX_OFF_CIRCLE: f64 = 0.2;
 /// Largest median time step, in free-fall times t_ff = √(2 d/g): the rolling out of a pocket
 /// takes about a t_ff, so coarser frames cannot resolve it (and times in ms read as s are far
 /// beyond).

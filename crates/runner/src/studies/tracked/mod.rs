@@ -26,7 +26,7 @@
 //! Shots are resumed by key (the shot's name and a fingerprint of its file's bytes, so an
 //! edited file is fitted again); everything else is derived from the stored force and duration.
 //! The fits assume rectangular pulses, whatever the scenario's `pulse` (the electromagnet's
-//! pulses are). `docs/records-tracked.md` explains the study; its fields are in
+//! pulses are). `docs/records.md` (its "Tracked trajectories") explains the study; its fields are in
 //! `docs/scenarios.md`.
 
 mod figures;
