@@ -136,7 +136,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .nth(1)
         .map_or_else(|| root.join("scenarios/data/tracked"), PathBuf::from);
     std::fs::create_dir_all(&out)?;
-    let bed = entrain_bed::load(&root.join("scenarios/beds/paper.ron"))?;
+    let bed = entrain_bed::load(root.join("scenarios/beds/paper.ron"))?;
     let placement = bed.placement.ok_or("the paper's bed has a placement")?;
     let pivot = placement.pivot(7850.0, 9.81)?;
     let rest = placement.pocket.rest;
