@@ -208,6 +208,12 @@ fn inputs() -> Vec<Input> {
         )
         .replace("Path(\"beds/", &format!("Path(\"{}/beds/", s.display()))
         .replace("Some(\"../out/paper\")", "None")
+        // The Tracked study's example tracks, so that its mutants reach the CSV reader and
+        // the fits rather than stopping at a missing file.
+        .replace(
+            "file: \"data/tracked/",
+            &format!("file: \"{}/data/tracked/", s.display()),
+        )
     };
     let mut out = vec![];
     let mut names: Vec<PathBuf> = std::fs::read_dir(&s)

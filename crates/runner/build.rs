@@ -18,8 +18,12 @@ fn main() {
     // Rebuilt when HEAD moves (a commit, a checkout); not on every change of the work tree.
     if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
         println!("cargo:rerun-if-changed={dir}/HEAD");
+        // The branch's ref by `--git-path`: in a linked worktree it lives in the common git
+        // folder, not in `--git-dir`, and a missing file would rerun this on every build.
         if let Some(head) = git(&["symbolic-ref", "-q", "HEAD"]) {
-            println!("cargo:rerun-if-changed={dir}/{head}");
+            if let Some(path) = git(&["rev-parse", "--git-path", &head]) {
+                println!("cargo:rerun-if-changed={path}");
+            }
         }
     }
 }

@@ -75,6 +75,8 @@ pub enum Kind {
     Electromagnet,
     /// Critical impact speeds of a saltating grain.
     ImpactEntrainment,
+    /// Fits to tracked trajectories (user data).
+    Tracked,
     /// A force or flow record driving the pocket, its events judged by the criteria.
     Record,
 }
@@ -91,6 +93,7 @@ impl Kind {
             Kind::Impact => "impact",
             Kind::Electromagnet => "electromagnet",
             Kind::ImpactEntrainment => "impact_entrainment",
+            Kind::Tracked => "tracked",
             Kind::Record => "record",
         }
     }
@@ -138,6 +141,11 @@ pub enum Case {
     ImpactAngle {
         /// The angle (degrees).
         angle_deg: f64,
+    },
+    /// A pulse fitted to a tracked trajectory (a file of user data), with its voltage if given.
+    Track {
+        /// The voltage (V), when the shot has one.
+        voltage: Option<f64>,
     },
     /// A whole record driving a model, the grain carried from event to event.
     Drive,
@@ -203,6 +211,7 @@ impl Case {
             Case::FitForce { .. } => "fit_force",
             Case::FitC => "fit_c",
             Case::ImpactAngle { .. } => "impact_angle",
+            Case::Track { .. } => "track",
             Case::Drive => "drive",
             Case::Predictor { predictor, .. } => predictor.name(),
         }
@@ -373,6 +382,7 @@ impl Row {
             }),
             pick(|c| match c {
                 Case::Shot { voltage } | Case::FitForce { voltage } => Some(*voltage),
+                Case::Track { voltage } => *voltage,
                 _ => None,
             }),
             number(c.map(|c| c.0)),

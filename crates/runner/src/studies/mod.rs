@@ -12,6 +12,7 @@ pub mod run;
 pub mod sweep;
 pub mod theory;
 pub mod threshold;
+pub mod tracked;
 
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +89,8 @@ pub enum Study {
     /// A saltating grain's impact on the resting grain: the critical impact speed per level and
     /// angle, and the impulse it delivered against the impulse criterion.
     ImpactEntrainment(impact_entrain::ImpactEntrainmentSpec),
+    /// Pulses fitted to tracked trajectories (CSV files of user data), and c of F = c V².
+    Tracked(tracked::TrackedSpec),
     /// A force or flow record driving the pocket; its events judged by the criteria.
     Record(record::RecordSpec),
 }
@@ -104,6 +107,7 @@ impl Study {
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
             Study::ImpactEntrainment(s) => s,
+            Study::Tracked(s) => s,
             Study::Record(s) => s,
         }
     }
@@ -124,6 +128,7 @@ impl Study {
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
             Study::ImpactEntrainment(_) => "ImpactEntrainment",
+            Study::Tracked(_) => "Tracked",
             Study::Record(_) => "Record",
         }
     }
