@@ -81,6 +81,7 @@ pub use pocket::{
     ChainLink, Downstream, INSIDE_TOLERANCE, Orientation, Placement, Pocket, RAY_TOLERANCE,
     SAME_REST_TOLERANCE,
 };
+pub use search::PocketCensus;
 pub use spec::{
     Anchor, BedSpec, DiameterDistribution, Flow, Jitter, Perturbation, PieceKind, PieceSpec,
     PlacementSpec, PocketChoice, Region, SphereSpec, Stacking, WallSpec,

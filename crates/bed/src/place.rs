@@ -41,6 +41,38 @@ impl Bed {
 
     /// [`Bed::place`] with the pockets for `spec.grain_diameter` already found.
     pub(crate) fn place_in(&self, pockets: &[Pocket], spec: &PlacementSpec) -> Result<Placement> {
+        self.place_among(pockets, spec, true)
+    }
+
+    /// Places a grain in pocket `index` of `pockets` (found by [`Bed::pockets`] or
+    /// [`Bed::pocket_census`] for `spec.grain_diameter`) as [`Bed::place`] would with
+    /// `spec.pocket` ignored: the flow resolved on that pocket, the walls checked. With `chain`
+    /// the pockets downstream are followed (and `spec.pockets_downstream` required); without,
+    /// the placement's chain is empty — a study of every pocket of a bed needs only the start
+    /// pocket, and following each chain would make it quadratic in the pockets.
+    pub fn place_at(
+        &self,
+        pockets: &[Pocket],
+        index: usize,
+        spec: &PlacementSpec,
+        chain: bool,
+    ) -> Result<Placement> {
+        let spec = PlacementSpec {
+            pocket: PocketChoice::Index(index),
+            pockets_downstream: if chain { spec.pockets_downstream } else { 0 },
+            ..spec.clone()
+        };
+        spec.validate()?;
+        self.place_among(pockets, &spec, chain)
+    }
+
+    /// [`Bed::place_in`], following the chain downstream or not.
+    fn place_among(
+        &self,
+        pockets: &[Pocket],
+        spec: &PlacementSpec,
+        follow: bool,
+    ) -> Result<Placement> {
         let (
             index,
             FlowAt {
@@ -100,7 +132,11 @@ impl Bed {
                 grain_diameter: spec.grain_diameter,
             });
         }
-        let mut chain = chain(pockets, index, p, u, t_exit, scale)?;
+        let mut chain = if follow {
+            chain(pockets, index, p, u, t_exit, scale)?
+        } else {
+            Vec::new()
+        };
         if let Some((k, (wall, depth))) = chain
             .iter()
             .enumerate()

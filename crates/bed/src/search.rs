@@ -49,6 +49,25 @@ enum Reject {
     Degenerate,
 }
 
+/// How the candidate triples of a pocket search fared ([`Bed::pocket_census`]): a candidate
+/// is three mutually near fixed spheres; it is a pocket, or it is not for one of the reasons
+/// counted here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PocketCensus {
+    /// Triples examined.
+    pub candidates: usize,
+    /// The grain passes between the three (no resting position above them).
+    pub falls_through: usize,
+    /// No stable three-point support: the grain's centre projects outside (or onto an edge of)
+    /// the supports' triangle, or the three are collinear.
+    pub not_on_three: usize,
+    /// The grain at rest on the three would overlap a fourth sphere.
+    pub blocked: usize,
+    /// Triples that found a resting place another triple had found already (a grain on four
+    /// or more supports): listed once.
+    pub merged: usize,
+}
+
 /// The upper solution of |P − bᵢ| = ρᵢ (closed-form trilateration in the frame of b₀, b₁, b₂).
 fn trilaterate(b: [DVec3; 3], rho: [f64; 3]) -> std::result::Result<DVec3, Reject> {
     let e1 = b[1] - b[0];
@@ -412,6 +431,39 @@ impl Bed {
     /// [`Bed::pockets`], naming the grain diameter `field` in errors (`placement.grain_diameter`
     /// when a placement asks).
     pub(crate) fn pockets_named(&self, grain_diameter: f64, field: &str) -> Result<Vec<Pocket>> {
+        let (pockets, census) = self.search_pockets(grain_diameter, field, None)?;
+        if pockets.is_empty() {
+            return Err(BedError::NoPocket {
+                grain_diameter,
+                candidates: census.candidates,
+                falls_through: census.falls_through,
+                not_on_three: census.not_on_three,
+                blocked: census.blocked,
+            });
+        }
+        Ok(pockets)
+    }
+
+    /// Every pocket of the bed for a grain of diameter `grain_diameter` (m), as [`Bed::pockets`]
+    /// finds them, with the count of the candidate triples that are not pockets and why. With
+    /// `within`, only pockets whose resting centre is inside the region are kept, and only
+    /// triples whose support centroid is inside are counted. No pocket at all is not an error
+    /// here: the census says why (a study over many beds counts such beds instead of failing).
+    pub fn pocket_census(
+        &self,
+        grain_diameter: f64,
+        within: Option<&crate::spec::Region>,
+    ) -> Result<(Vec<Pocket>, PocketCensus)> {
+        self.search_pockets(grain_diameter, "grain_diameter", within)
+    }
+
+    /// The pocket search behind [`Bed::pockets`] and [`Bed::pocket_census`].
+    fn search_pockets(
+        &self,
+        grain_diameter: f64,
+        field: &str,
+        within: Option<&crate::spec::Region>,
+    ) -> Result<(Vec<Pocket>, PocketCensus)> {
         error::positive(|| field.into(), grain_diameter)?;
         if self.fixed.is_empty() {
             return Err(BedError::Empty);
@@ -423,7 +475,7 @@ impl Bed {
         surface.check_work(field, Some(&offsets))?;
         let nbrs = |i: usize| &adj[offsets[i]..offsets[i + 1]];
         let mut pockets = Vec::new();
-        let (mut candidates, mut falls, mut off, mut blocked) = (0, 0, 0, 0);
+        let mut census = PocketCensus::default();
         for i in 0..self.fixed.len() {
             let ni = nbrs(i);
             for (a, &j) in ni.iter().enumerate() {
@@ -432,42 +484,48 @@ impl Bed {
                     if nj.binary_search(&k).is_err() {
                         continue;
                     }
-                    candidates += 1;
                     let s = [i, j as usize, k as usize];
+                    let counted = within.is_none_or(|r| {
+                        r.contains(s.map(|q| surface.centre(q)).iter().sum::<DVec3>() / 3.0)
+                    });
+                    if counted {
+                        census.candidates += 1;
+                    }
                     match surface.rest(s) {
-                        Ok((rest, s)) => error::push(
-                            &mut pockets,
-                            Pocket {
-                                supports: s,
-                                centres: s.map(|q| surface.centre(q)),
-                                radii: s.map(|q| surface.radius(q)),
-                                rest,
-                                orientation: surface.orientation(s),
-                            },
-                            || field.into(),
-                            "the pockets of the bed (152 bytes each, ~2 a sphere of a layer)",
-                        )?,
-                        Err(Reject::FallsThrough) => falls += 1,
-                        Err(Reject::NotOnAllThree(_)) | Err(Reject::Degenerate) => off += 1,
-                        Err(Reject::Blocked(..)) => blocked += 1,
+                        Ok((rest, s)) => {
+                            if within.is_some_and(|r| !r.contains(rest)) {
+                                continue;
+                            }
+                            error::push(
+                                &mut pockets,
+                                Pocket {
+                                    supports: s,
+                                    centres: s.map(|q| surface.centre(q)),
+                                    radii: s.map(|q| surface.radius(q)),
+                                    rest,
+                                    orientation: surface.orientation(s),
+                                },
+                                || field.into(),
+                                "the pockets of the bed (152 bytes each, ~2 a sphere of a layer)",
+                            )?
+                        }
+                        Err(_) if !counted => {}
+                        Err(Reject::FallsThrough) => census.falls_through += 1,
+                        Err(Reject::NotOnAllThree(_)) | Err(Reject::Degenerate) => {
+                            census.not_on_three += 1
+                        }
+                        Err(Reject::Blocked(..)) => census.blocked += 1,
                     }
                 }
             }
         }
+        let found = pockets.len();
         dedupe(&mut pockets, SAME_REST_TOLERANCE * grain_diameter, field)?;
+        census.merged = found - pockets.len();
         // A pocket on more than three supports reports its best triple, which need not be the
         // triple that found it: restore the order by supports.
         pockets.sort_by_key(|p| p.supports);
-        if pockets.is_empty() {
-            return Err(BedError::NoPocket {
-                grain_diameter,
-                candidates,
-                falls_through: falls,
-                not_on_three: off,
-                blocked,
-            });
-        }
-        Ok(pockets)
+        Ok((pockets, census))
     }
 
     /// The resting centre of a grain of diameter `grain_diameter` (m) on three fixed spheres

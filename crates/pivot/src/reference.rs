@@ -116,7 +116,10 @@ pub fn rectangular_duration(pivot: &Pivot, force: f64, lambda: f64) -> Result<f6
         let rate = (2.0 * kinetic.max(0.0) / inertia).sqrt();
         2.0 * span * s / rate
     };
-    let rule = gauss_legendre(20);
+    // The nodes are the same for every call: computed once (Newton on P_20 cost about half of
+    // a call before), so a study of thousands of pockets pays for the integral alone.
+    static RULE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+    let rule = RULE.get_or_init(|| gauss_legendre(20));
     let rough = rule
         .iter()
         .map(|&(x, w)| w * integrand(0.5 + 0.5 * x))
@@ -127,7 +130,7 @@ pub fn rectangular_duration(pivot: &Pivot, force: f64, lambda: f64) -> Result<f6
         0.0,
         1.0,
         1e-14 * rough.abs(),
-        &rule,
+        rule,
         0,
     ))
 }

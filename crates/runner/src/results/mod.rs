@@ -73,6 +73,8 @@ pub enum Kind {
     Electromagnet,
     /// A force or flow record driving the pocket, its events judged by the criteria.
     Record,
+    /// Thresholds as distributions over the pockets of natural beds.
+    Distribution,
 }
 
 impl Kind {
@@ -87,6 +89,7 @@ impl Kind {
             Kind::Impact => "impact",
             Kind::Electromagnet => "electromagnet",
             Kind::Record => "record",
+            Kind::Distribution => "distribution",
         }
     }
 }

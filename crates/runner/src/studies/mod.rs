@@ -4,6 +4,7 @@
 //! is done). `docs/architecture.md` shows how to add one.
 
 pub mod convergence;
+pub mod distribution;
 pub mod electromagnet;
 pub mod impact;
 pub mod record;
@@ -79,6 +80,8 @@ pub enum Study {
     Impact(impact::ImpactSpec),
     /// A force or flow record driving the pocket; its events judged by the criteria.
     Record(record::RecordSpec),
+    /// Thresholds as distributions over the pockets of seeded natural beds.
+    Distribution(distribution::DistributionSpec),
 }
 
 impl Study {
@@ -93,6 +96,7 @@ impl Study {
             Study::Convergence(s) => s,
             Study::Impact(s) => s,
             Study::Record(s) => s,
+            Study::Distribution(s) => s,
         }
     }
 
@@ -112,6 +116,7 @@ impl Study {
             Study::Convergence(_) => "Convergence",
             Study::Impact(_) => "Impact",
             Study::Record(_) => "Record",
+            Study::Distribution(_) => "Distribution",
         }
     }
 }
