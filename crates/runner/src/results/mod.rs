@@ -79,6 +79,8 @@ pub enum Kind {
     Tracked,
     /// A force or flow record driving the pocket, its events judged by the criteria.
     Record,
+    /// Thresholds as distributions over the pockets of natural beds.
+    Distribution,
 }
 
 impl Kind {
@@ -95,6 +97,7 @@ impl Kind {
             Kind::ImpactEntrainment => "impact_entrainment",
             Kind::Tracked => "tracked",
             Kind::Record => "record",
+            Kind::Distribution => "distribution",
         }
     }
 }

@@ -4,6 +4,7 @@
 //! is done). `docs/architecture.md` shows how to add one.
 
 pub mod convergence;
+pub mod distribution;
 pub mod electromagnet;
 pub mod impact;
 pub mod impact_entrain;
@@ -93,6 +94,8 @@ pub enum Study {
     Tracked(tracked::TrackedSpec),
     /// A force or flow record driving the pocket; its events judged by the criteria.
     Record(record::RecordSpec),
+    /// Thresholds as distributions over the pockets of seeded natural beds.
+    Distribution(distribution::DistributionSpec),
 }
 
 impl Study {
@@ -109,6 +112,7 @@ impl Study {
             Study::ImpactEntrainment(s) => s,
             Study::Tracked(s) => s,
             Study::Record(s) => s,
+            Study::Distribution(s) => s,
         }
     }
 
@@ -130,6 +134,7 @@ impl Study {
             Study::ImpactEntrainment(_) => "ImpactEntrainment",
             Study::Tracked(_) => "Tracked",
             Study::Record(_) => "Record",
+            Study::Distribution(_) => "Distribution",
         }
     }
 }
