@@ -294,6 +294,21 @@ impl<L: ContactLaw> Engine<L> {
         }
     }
 
+    /// The fixed bed.
+    pub fn fixed_spheres(&self) -> &FixedSpheres {
+        &self.contacts.bed.bed
+    }
+
+    /// The walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.contacts.bed.walls
+    }
+
+    /// The law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
     /// Length of body i's candidate list.
     pub fn candidates(&self, i: usize) -> usize {
         self.contacts.bed.candidates(i)

@@ -139,6 +139,16 @@ impl FixedSpheres {
         Self::new(bed.fixed.centres().to_vec(), bed.fixed.radii().to_vec())
     }
 
+    /// The centres (m).
+    pub fn centres(&self) -> &[DVec3] {
+        &self.centres
+    }
+
+    /// The radii (m).
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+
     /// Number of fixed spheres.
     pub fn len(&self) -> usize {
         self.centres.len()
