@@ -59,6 +59,15 @@ pub enum BedError {
         /// The error, naming the field.
         source: Box<BedError>,
     },
+    /// An error in what a field refers to (the file of a `Csv` piece that cannot be read),
+    /// under that field, so that it is located at the field's line and column.
+    #[error("{field}: {source}")]
+    Field {
+        /// The field, as a path into the specification (e.g. `pieces[0].kind.Csv.path`).
+        field: String,
+        /// The error.
+        source: Box<BedError>,
+    },
     /// A semantic error found after parsing a file: the file, then the error.
     #[error("{file}: {source}")]
     InFile {
@@ -155,10 +164,12 @@ pub enum BedError {
         /// The grain diameter (m).
         grain_diameter: f64,
     },
-    /// Memory for the bed could not be reserved (the count was below the caps, but the
+    /// Memory for the bed could not be reserved (the counts were below the caps, but the
     /// machine does not have the memory).
-    #[error("cannot reserve {bytes} bytes for {what}")]
+    #[error("{field}: cannot reserve {bytes} bytes for {what}")]
     OutOfMemory {
+        /// The field whose value asked for the memory (e.g. `pieces`, `placement.grain_diameter`).
+        field: String,
         /// What the memory was for.
         what: &'static str,
         /// How many bytes were asked for.
@@ -252,7 +263,8 @@ pub enum BedError {
         /// Pockets downstream that exist along the flow.
         available: usize,
     },
-    /// A count exceeds what the bed can hold (see [`crate::MAX_SPHERES`]).
+    /// A count exceeds what the bed can hold (see [`crate::MAX_SPHERES`],
+    /// [`crate::MAX_PLACED_SPHERES`]).
     #[error("{field}: {count} {what} exceeds the maximum of {max}")]
     TooMany {
         /// The field that asked for them (e.g. `pieces[0].kind.HexLayer (nx × ny × layers)`).
@@ -270,7 +282,9 @@ impl BedError {
     /// The error without the file wrapper: what went wrong, whatever file it was found in.
     pub fn root(&self) -> &BedError {
         match self {
-            BedError::InFile { source, .. } | BedError::At { source, .. } => source.root(),
+            BedError::InFile { source, .. }
+            | BedError::At { source, .. }
+            | BedError::Field { source, .. } => source.root(),
             other => other,
         }
     }
@@ -282,21 +296,53 @@ impl BedError {
             | BedError::BadVector { field, .. }
             | BedError::Invalid { field, .. }
             | BedError::NoSuchPocket { field, .. }
-            | BedError::TooMany { field, .. } => Some(field),
+            | BedError::TooMany { field, .. }
+            | BedError::OutOfMemory { field, .. }
+            | BedError::Field { field, .. } => Some(field),
             BedError::InFile { source, .. } | BedError::At { source, .. } => source.field(),
             _ => None,
         }
     }
 
-    /// Wraps a semantic error with its file and, when it names a field written in `text`, the
-    /// line and column of that field.
+    /// The path into the specification this error points at: the field it names, or, for an
+    /// error about spheres, walls or the grain, the piece, wall or placement field that made
+    /// them (`pieces[1]` for an overlap with a sphere of that piece, `placement.flow` for an
+    /// ambiguous flow). `None` for syntax, CSV and I/O errors, which carry their own position.
+    pub fn locus(&self) -> Option<String> {
+        if let Some(f) = self.field() {
+            // A field may carry words after a space (`pieces[0].kind.HexLayer (nx × ny × layers)`).
+            return Some(f.split(' ').next().unwrap_or(f).to_owned());
+        }
+        let placement = |name: &str| Some(format!("placement.{name}"));
+        match self {
+            BedError::InFile { source, .. } | BedError::At { source, .. } => source.locus(),
+            // The later sphere of the pair: the piece that added the overlap.
+            BedError::Overlap { b, .. } => Some(format!("pieces[{}]", b.piece)),
+            BedError::WallOverlap { wall, .. } => Some(format!("walls[{wall}]")),
+            BedError::Empty => Some("pieces".into()),
+            // Named supports that do not hold the grain.
+            BedError::FallsThrough { .. }
+            | BedError::NotOnAllThree { .. }
+            | BedError::Blocked { .. }
+            | BedError::Degenerate { .. } => placement("pocket"),
+            BedError::GrainInWall { link: None, .. } => placement("pocket"),
+            BedError::GrainInWall { link: Some(_), .. } | BedError::BedTooSmall { .. } => {
+                placement("pockets_downstream")
+            }
+            BedError::NoPocket { .. } => placement("grain_diameter"),
+            BedError::AmbiguousFlow { .. } => placement("flow"),
+            _ => None,
+        }
+    }
+
+    /// Wraps a semantic error with its file and, when its [`BedError::locus`] is written in
+    /// `text` (or a parent of it is), the line and column there.
     pub(crate) fn located(self, file: &str, text: &str) -> BedError {
         match self.in_file(file) {
             BedError::InFile { file, source } => {
                 let at = source
-                    .field()
-                    .map(|f| f.split(' ').next().unwrap_or(f).to_owned())
-                    .and_then(|f| crate::locate::FieldMap::new(text).locate(&f));
+                    .locus()
+                    .and_then(|f| crate::locate::FieldMap::locate_in(text, &f));
                 match at {
                     Some((line, column)) => BedError::At {
                         file,
@@ -330,6 +376,67 @@ impl BedError {
 /// Result alias of this crate.
 pub type Result<T, E = BedError> = std::result::Result<T, E>;
 
+/// Makes room for `additional` more elements in `v`, or says which field asked for more memory
+/// than the machine gives: every buffer whose size comes from the input grows through here (or
+/// is reserved from a count checked first), so a bed too big for the machine is an error and
+/// not an abort.
+pub(crate) fn reserve<T>(
+    v: &mut Vec<T>,
+    additional: usize,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    // A growing vector asks for twice its capacity (or what is needed, if more).
+    let asked = (2 * v.capacity() as u128).max(v.len() as u128 + additional as u128);
+    v.try_reserve(additional)
+        .map_err(|_| out_of_memory(field(), what, asked, size_of::<T>()))
+}
+
+/// [`reserve`] for exactly `additional` more elements (a buffer whose final size is known).
+pub(crate) fn reserve_exact<T>(
+    v: &mut Vec<T>,
+    additional: usize,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    v.try_reserve_exact(additional).map_err(|_| {
+        out_of_memory(
+            field(),
+            what,
+            v.len() as u128 + additional as u128,
+            size_of::<T>(),
+        )
+    })
+}
+
+/// Appends `x` to `v`, growing it through [`reserve`] (amortised doubling, as `push` does).
+pub(crate) fn push<T>(
+    v: &mut Vec<T>,
+    x: T,
+    field: impl FnOnce() -> String,
+    what: &'static str,
+) -> Result<()> {
+    if v.len() == v.capacity() {
+        reserve(v, 1, field, what)?;
+    }
+    v.push(x);
+    Ok(())
+}
+
+/// The error for `count` elements of `size` bytes.
+pub(crate) fn out_of_memory(
+    field: String,
+    what: &'static str,
+    count: u128,
+    size: usize,
+) -> BedError {
+    BedError::OutOfMemory {
+        field,
+        what,
+        bytes: count * size as u128,
+    }
+}
+
 fn out_of_range(field: String, e: check::OutOfRange) -> BedError {
     BedError::OutOfRange {
         field,
@@ -359,11 +466,6 @@ pub(crate) fn non_negative(field: impl FnOnce() -> String, value: f64) -> Result
 /// `value` must be finite.
 pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
     check::finite(value).map_err(|e| out_of_range(field(), e))
-}
-
-/// A vector must be finite in every component.
-pub(crate) fn finite_vec(field: impl FnOnce() -> String, v: glam::DVec3) -> Result<glam::DVec3> {
-    check::finite_vec(v).map_err(|e| bad_vector(field(), e))
 }
 
 /// A vector must be finite and non-zero; returns it normalised.

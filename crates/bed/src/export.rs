@@ -6,7 +6,6 @@
 //! ParaView, open `*_spheres.vtp`, apply *Glyph* (type Sphere, scale array `diameter`, scale factor
 //! 1, no orientation) to see the spheres; `*_walls.vtp` shows as surfaces directly.
 
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -15,6 +14,7 @@ use glam::DVec3;
 use crate::bed::{Bed, Wall, WallShape};
 use crate::error::{BedError, Result};
 use crate::spec::{BedSpec, PieceKind, PieceSpec, SphereSpec};
+use crate::vtk::{data_array, fmt_f, fmt_v};
 
 fn io_err(file: &Path) -> impl Fn(std::io::Error) -> BedError + '_ {
     move |e| BedError::Io {
@@ -55,17 +55,25 @@ impl Bed {
     /// sphere with point data `diameter` (m), `material` (index) and `role` (0 fixed, 1 mobile,
     /// 2 the placed grain).
     pub fn write_vtp_spheres(&self, mut w: impl Write) -> std::io::Result<()> {
-        let mut points: Vec<(DVec3, f64, i32, i32)> =
-            Vec::with_capacity(self.fixed.len() + self.mobile.len() + 1);
-        for (role, s) in [(ROLE_FIXED, &self.fixed), (ROLE_MOBILE, &self.mobile)] {
-            for ((c, r), m) in s.centres().iter().zip(s.radii()).zip(s.materials()) {
-                points.push((*c, 2.0 * r, i32::from(*m), role));
-            }
-        }
-        if let Some(p) = &self.placement {
-            points.push((p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
-        }
-        let n = points.len();
+        // The points are read from the bed once per data array rather than gathered into a
+        // list first, which would cost 40 bytes a sphere.
+        let grain = self
+            .placement
+            .as_ref()
+            .map(|p| (p.grain_centre(), p.grain_diameter(), -1, ROLE_GRAIN));
+        let points = || {
+            [(ROLE_FIXED, &self.fixed), (ROLE_MOBILE, &self.mobile)]
+                .into_iter()
+                .flat_map(|(role, s)| {
+                    s.centres()
+                        .iter()
+                        .zip(s.radii())
+                        .zip(s.materials())
+                        .map(move |((c, r), m)| (*c, 2.0 * r, i32::from(*m), role))
+                })
+                .chain(grain)
+        };
+        let n = self.sphere_count() + usize::from(grain.is_some());
         vtp_open(&mut w, n, n, 0)?;
         writeln!(w, r#"      <PointData Scalars="diameter">"#)?;
         data_array(
@@ -73,31 +81,25 @@ impl Bed {
             "Float64",
             "diameter",
             1,
-            points.iter().map(|p| fmt_f(p.1)),
+            points().map(|p| fmt_f(p.1)),
         )?;
         data_array(
             &mut w,
             "Int32",
             "material",
             1,
-            points.iter().map(|p| p.2.to_string()),
+            points().map(|p| p.2.to_string()),
         )?;
         data_array(
             &mut w,
             "Int32",
             "role",
             1,
-            points.iter().map(|p| p.3.to_string()),
+            points().map(|p| p.3.to_string()),
         )?;
         writeln!(w, "      </PointData>")?;
         writeln!(w, "      <Points>")?;
-        data_array(
-            &mut w,
-            "Float64",
-            "Points",
-            3,
-            points.iter().map(|p| fmt_v(p.0)),
-        )?;
+        data_array(&mut w, "Float64", "Points", 3, points().map(|p| fmt_v(p.0)))?;
         writeln!(w, "      </Points>")?;
         writeln!(w, "      <Verts>")?;
         data_array(
@@ -232,46 +234,49 @@ impl Bed {
 
     /// The bed as an explicit specification: one `Spheres` piece per piece (same material,
     /// mobility and frame, every sphere listed after perturbation and regions), the walls and the
-    /// placement as specified. Building it gives the same bed, bit for bit.
-    pub fn to_spec(&self) -> BedSpec {
-        let pieces = self
-            .pieces
-            .iter()
-            .map(|span| {
-                let s = if span.mobile {
-                    &self.mobile
-                } else {
-                    &self.fixed
-                };
-                let spheres = (span.start..span.end)
-                    .map(|i| SphereSpec {
-                        centre: s.centres()[i],
-                        diameter: 2.0 * s.radii()[i],
-                    })
-                    .collect();
-                PieceSpec {
-                    kind: PieceKind::Spheres {
-                        spheres,
-                        frame_deg: span.frame_deg,
-                    },
-                    material: self.materials[span.material as usize].clone(),
-                    mobile: span.mobile,
-                    perturb: None,
-                    keep: None,
-                    cut: None,
-                }
-            })
-            .collect();
-        BedSpec {
+    /// placement as specified. Building it gives the same bed, bit for bit. It holds 32 bytes a
+    /// sphere: memory the machine cannot give is an `OutOfMemory` error.
+    pub fn to_spec(&self) -> Result<BedSpec> {
+        let mut pieces = Vec::with_capacity(self.pieces.len());
+        for (k, span) in self.pieces.iter().enumerate() {
+            let s = if span.mobile {
+                &self.mobile
+            } else {
+                &self.fixed
+            };
+            let mut spheres = Vec::new();
+            crate::error::reserve_exact(
+                &mut spheres,
+                span.end - span.start,
+                || format!("pieces[{k}]"),
+                "the spheres of the bed written as a list (32 bytes each)",
+            )?;
+            spheres.extend((span.start..span.end).map(|i| SphereSpec {
+                centre: s.centres()[i],
+                diameter: 2.0 * s.radii()[i],
+            }));
+            pieces.push(PieceSpec {
+                kind: PieceKind::Spheres {
+                    spheres,
+                    frame_deg: span.frame_deg,
+                },
+                material: self.materials[span.material as usize].clone(),
+                mobile: span.mobile,
+                perturb: None,
+                keep: None,
+                cut: None,
+            });
+        }
+        Ok(BedSpec {
             pieces,
             walls: self.walls.iter().map(|w| w.spec.clone()).collect(),
             placement: self.placement.as_ref().map(|p| p.spec.clone()),
-        }
+        })
     }
 
-    /// [`Bed::to_spec`] as RON text.
+    /// [`Bed::to_spec`] as RON text (~60 bytes a sphere, reserved fallibly as it is written).
     pub fn to_ron(&self) -> Result<String> {
-        self.to_spec().to_ron()
+        self.to_spec()?.to_ron()
     }
 }
 
@@ -327,51 +332,6 @@ fn wall_faces(wall: &Wall, middle: DVec3, half: f64, pts: &mut Vec<DVec3>) -> Ve
         }
     }
     faces
-}
-
-/// A number that reads back exactly (shortest round-trip form, exponent notation).
-fn fmt_f(x: f64) -> String {
-    format!("{x:e}")
-}
-
-fn fmt_v(v: DVec3) -> String {
-    format!("{:e} {:e} {:e}", v.x, v.y, v.z)
-}
-
-/// One ASCII `<DataArray>`, values eight to a line.
-fn data_array(
-    w: &mut impl Write,
-    ty: &str,
-    name: &str,
-    components: usize,
-    values: impl Iterator<Item = String>,
-) -> std::io::Result<()> {
-    let comps = if components > 1 {
-        format!(r#" NumberOfComponents="{components}""#)
-    } else {
-        String::new()
-    };
-    writeln!(
-        w,
-        r#"        <DataArray type="{ty}" Name="{name}"{comps} format="ascii">"#
-    )?;
-    let mut line = String::new();
-    for (i, v) in values.enumerate() {
-        if i % 8 == 0 {
-            if !line.is_empty() {
-                writeln!(w, "{line}")?;
-                line.clear();
-            }
-            line.push_str("          ");
-        } else {
-            line.push(' ');
-        }
-        let _ = write!(line, "{v}");
-    }
-    if !line.is_empty() {
-        writeln!(w, "{line}")?;
-    }
-    writeln!(w, "        </DataArray>")
 }
 
 /// The XML head of a VTK PolyData file with one piece of the given counts.

@@ -91,6 +91,9 @@ pub enum SeriesKind {
     Points,
     /// A polyline with a marker at every point.
     LinePoints,
+    /// A filled bar from zero (or the bottom of the plot) to each point, [`Series::bar_width`]
+    /// wide in data units (set the axes' ranges: they are not widened to show the bars' width).
+    Bars,
 }
 
 /// Marker shape, so that classes stay distinguishable in greyscale.
@@ -159,6 +162,11 @@ pub struct Series {
     pub marker: Marker,
     /// Line pattern for `Line` and `LinePoints`.
     pub dash: Dash,
+    /// Marker size relative to the default (1): smaller markers keep a dense grid of points
+    /// apart. The legend draws the marker at its default size.
+    pub marker_scale: f64,
+    /// Width of each bar of a `Bars` series, in data units of x (linear axis).
+    pub bar_width: f64,
     /// Abscissae (data units). Non-finite entries are skipped.
     pub x: Vec<f64>,
     /// Ordinates (data units), same length as `x`. Non-finite entries are skipped.
@@ -174,8 +182,19 @@ impl Series {
             colour: 0,
             marker: Marker::Circle,
             dash: Dash::Solid,
+            marker_scale: 1.0,
+            bar_width: 0.8,
             x,
             y,
+        }
+    }
+
+    /// A bar series (colour 0), bars `width` wide in data units of x.
+    pub fn bars(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>, width: f64) -> Self {
+        Self {
+            kind: SeriesKind::Bars,
+            bar_width: width,
+            ..Self::line(name, x, y)
         }
     }
 
@@ -213,6 +232,16 @@ impl Series {
     #[must_use]
     pub fn with_dash(mut self, dash: Dash) -> Self {
         self.dash = dash;
+        self
+    }
+
+    /// The same series with markers `scale` times the default size (finite and > 0; others
+    /// keep the default).
+    #[must_use]
+    pub fn with_marker_scale(mut self, scale: f64) -> Self {
+        if scale.is_finite() && scale > 0.0 {
+            self.marker_scale = scale;
+        }
         self
     }
 }

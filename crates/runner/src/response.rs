@@ -83,6 +83,12 @@ pub trait Response: Sync {
         None
     }
 
+    /// A rough cost of one [`Response::respond`], in DEM steps (an analytic model's answer
+    /// costs about one): what progress bars and shards weigh units by.
+    fn trial_cost(&self, _pulse: &Pulse, _decide: Option<&Level>) -> f64 {
+        1.0
+    }
+
     /// One trial of a threshold search for `level`: whether it was reached and how high the
     /// grain's energy took it. By default from [`Response::respond`], with λ as the height for
     /// the rolling models (continuous in the pulse) and none for a model that counts pockets.
@@ -96,6 +102,9 @@ pub trait Response: Sync {
         })
     }
 }
+
+/// Trials a threshold search takes, about: the bracket and a bisection to 1e-3.
+pub const SEARCH_TRIALS: f64 = 10.0;
 
 /// The exact rolling model of the pocket (paper Eqs. 2–6 without linearisation).
 #[derive(Debug, Clone, Copy)]

@@ -60,6 +60,7 @@ use super::{Output, StudySpec};
 use crate::RunnerError;
 use crate::context::Context;
 use crate::level::Engine;
+use crate::limits::Plan;
 use crate::results::{Case, Id, Kind, Measured, Observed, Row};
 use crate::sink::{Sink, since};
 use crate::units::{Units, impulse_norm};
@@ -301,11 +302,21 @@ struct Tracked {
     duration: f64,
     lambda: f64,
     force_fit: f64,
+    /// The tracked centre: (t, x, z), s and m from rest.
+    samples: Vec<(f64, f64, f64)>,
 }
 
 impl StudySpec for ElectromagnetSpec {
     fn name(&self) -> &str {
         "electromagnet"
+    }
+
+    fn plan(&self, _ctx: &Context) -> Plan {
+        Plan {
+            units: (self.voltages.len() * self.durations.len() + self.tracked + 1) as f64,
+            files: 4.0,
+            ..Plan::default()
+        }
     }
 
     fn check(&self, ctx: &Context) -> Result<(), RunnerError> {
@@ -426,7 +437,7 @@ fn shots(
             rows.push(Row {
                 id: id(
                     study,
-                    None,
+                    Some(Case::Shot { voltage }),
                     format!("shot:V={}:T={}", short(voltage), short(duration)),
                 ),
                 m: Measured {
@@ -471,6 +482,7 @@ fn fit_c_row(
             converged: true,
             runs: 0,
             error: Some(cfit.c / spec.c - 1.0),
+            c: Some((cfit.c, cfit.ci95)),
             wall_s,
             note: format!(
                 "c={:.6e} N/V² (true {:e}); CI95=[{:.6e} {:.6e}] N/V²; se={:.3e}; n={}; noise={:e} m; seed={}{shortfall}",
@@ -530,7 +542,7 @@ fn calibrate(
         rows.push(Row {
             id: id(
                 study,
-                Some(Case::FitForce),
+                Some(Case::FitForce { voltage: r.voltage }),
                 format!("fit_force:V={}:T={}", short(r.voltage), short(r.duration)),
             ),
             m: Measured {
@@ -559,6 +571,7 @@ fn calibrate(
             duration: r.duration,
             lambda: r.lambda,
             force_fit: fit.force,
+            samples,
         });
     }
     // Relative (weighted) fit: with a fixed tracking noise in metres, the error of a fitted
