@@ -45,21 +45,100 @@ fn scene(name: &str) -> Engine<LinearCoulomb> {
     let (n, warm) = match name {
         "settle10k" => (10_000, 3_000),
         "settle100k" => (100_000, 3_000),
-        // Long enough for the 10⁴ grains to land, pile up and come to rest (0.2 s).
+        // Built by `pile`.
         "pile10k" => (10_000, 0),
         other => panic!("unknown scene {other}"),
     };
+    if name == "pile10k" {
+        return pile(n);
+    }
     let mut e = settling_box(n);
     for _ in 0..warm {
         e.step().expect("stable");
     }
-    if name == "pile10k" {
-        let quiet = |e: &Engine<LinearCoulomb>| {
-            (0..e.len()).all(|i| e.velocity(i).length() < 1e-3 && e.angular_velocity(i).length() < 1.0)
-        };
-        while !quiet(&e) && e.time() < 1.0 {
-            e.run_for(0.01).expect("stable");
-            eprintln!("  t = {:.2} s", e.time());
+    e
+}
+
+/// `settling_box(n)`'s grains (the same radii, bed, walls and law) as a dense pile: placed on
+/// close-packed layers (spacing 1.035 D, ABC stacking), each grain lowered until it touches the
+/// bed or a grain below it (1 µm short), then let settle with every velocity zeroed each 2,000
+/// steps (a quench; ringing down from rest would take ~10⁵ steps more), up to 40,000 steps; the
+/// fastest grain's speed and the contacts per grain are printed.
+fn pile(n: usize) -> Engine<LinearCoulomb> {
+    let mut e = settling_box(n);
+    let d = 0.008;
+    let h = d * 3f64.sqrt() / 2.0;
+    // The box `settling_box` builds: the side is that of its bed.
+    let side = (e.fixed_spheres().len() as f64).sqrt().round();
+    let (lx, ly) = (side * d, side * h);
+    let (x0, x1) = (0.55 * d, lx - 0.5 * d - 0.55 * d);
+    let (y0, y1) = (0.55 * d, ly - h - 0.55 * d);
+    let a = 1.035 * d;
+    let row = a * 3f64.sqrt() / 2.0;
+    let mut sites = vec![];
+    let mut l = 0;
+    while sites.len() < n {
+        let shift = [(0.0, 0.0), (0.5 * a, row / 3.0), (a, 2.0 * row / 3.0)][l % 3];
+        let mut j = 0;
+        while y0 + shift.1 + j as f64 * row <= y1 {
+            let y = y0 + shift.1 + j as f64 * row;
+            let mut x = x0 + (shift.0 + if j % 2 == 1 { 0.5 * a } else { 0.0 }) % a;
+            while x <= x1 {
+                sites.push((x, y));
+                x += a;
+            }
+            j += 1;
+        }
+        l += 1;
+    }
+    // Supports in a coarse xy grid: the bed, then each grain as it is placed (in order, layer
+    // by layer, so everything below a grain is placed before it).
+    let cell = 1.1 * d;
+    let key = |x: f64, y: f64| ((x / cell).floor() as i64, (y / cell).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<(DVec3, f64)>> = Default::default();
+    let bed = e.fixed_spheres();
+    for (c, r) in bed.centres().iter().zip(bed.radii()) {
+        grid.entry(key(c.x, c.y)).or_default().push((*c, *r));
+    }
+    for (i, (x, y)) in sites.into_iter().take(n).enumerate() {
+        let r = e.radius(i);
+        let (kx, ky) = key(x, y);
+        let mut z = r;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for (c, rc) in grid.get(&(kx + dx, ky + dy)).into_iter().flatten() {
+                    let reach = (r + rc).powi(2) - (x - c.x).powi(2) - (y - c.y).powi(2);
+                    if reach > 0.0 {
+                        z = z.max(c.z + reach.sqrt());
+                    }
+                }
+            }
+        }
+        let p = DVec3::new(x, y, z + 1e-6);
+        grid.entry((kx, ky)).or_default().push((p, r));
+        e.set_position(i, p);
+        e.set_velocity(i, DVec3::ZERO);
+        e.set_angular_velocity(i, DVec3::ZERO);
+    }
+    e.resolve().expect("valid constants");
+    let fastest =
+        |e: &Engine<LinearCoulomb>| (0..e.len()).fold(0.0f64, |v, i| v.max(e.velocity(i).length()));
+    for round in 0..20 {
+        for _ in 0..2000 {
+            e.step().expect("stable");
+        }
+        let bed: usize = (0..e.len()).map(|i| e.contacts_with_history(i)).sum();
+        eprintln!(
+            "  {} steps: fastest {:.2e} m/s, {:.2} bed and wall contacts and {:.2} candidate \
+             pairs per grain",
+            2000 * (round + 1),
+            fastest(&e),
+            bed as f64 / e.len() as f64,
+            e.pair_stats().0 as f64 / e.len() as f64
+        );
+        for i in 0..e.len() {
+            e.set_velocity(i, DVec3::ZERO);
+            e.set_angular_velocity(i, DVec3::ZERO);
         }
     }
     e
@@ -72,7 +151,10 @@ fn write_data(e: &Engine<LinearCoulomb>, file: &str) {
     let n = e.len() + bed.len();
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for p in (0..e.len()).map(|i| e.position(i)).chain(bed.centres().iter().copied()) {
+    for p in (0..e.len())
+        .map(|i| e.position(i))
+        .chain(bed.centres().iter().copied())
+    {
         lo = lo.min(p);
         hi = hi.max(p);
     }
@@ -86,13 +168,39 @@ fn write_data(e: &Engine<LinearCoulomb>, file: &str) {
     for i in 0..e.len() {
         let (p, v, w) = (e.position(i), e.velocity(i), e.angular_velocity(i));
         let d = 2.0 * e.radius(i);
-        writeln!(text, "{} 1 {d:e} {DENSITY:e} {:e} {:e} {:e}", i + 1, p.x, p.y, p.z).unwrap();
-        writeln!(vel, "{} {:e} {:e} {:e} {:e} {:e} {:e}", i + 1, v.x, v.y, v.z, w.x, w.y, w.z)
-            .unwrap();
+        writeln!(
+            text,
+            "{} 1 {d:e} {DENSITY:e} {:e} {:e} {:e}",
+            i + 1,
+            p.x,
+            p.y,
+            p.z
+        )
+        .unwrap();
+        writeln!(
+            vel,
+            "{} {:e} {:e} {:e} {:e} {:e} {:e}",
+            i + 1,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z
+        )
+        .unwrap();
     }
     for (k, (c, r)) in bed.centres().iter().zip(bed.radii()).enumerate() {
         let id = e.len() + k + 1;
-        writeln!(text, "{id} 2 {:e} {DENSITY:e} {:e} {:e} {:e}", 2.0 * r, c.x, c.y, c.z).unwrap();
+        writeln!(
+            text,
+            "{id} 2 {:e} {DENSITY:e} {:e} {:e} {:e}",
+            2.0 * r,
+            c.x,
+            c.y,
+            c.z
+        )
+        .unwrap();
         writeln!(vel, "{id} 0 0 0 0 0 0").unwrap();
     }
     text.push_str(&vel);
@@ -100,7 +208,11 @@ fn write_data(e: &Engine<LinearCoulomb>, file: &str) {
     // The law: k, and LAMMPS's γ = c/m_eff for the dashpot c = 2β√(m_eff k) of a grain of the
     // mean mass against the frozen bed (m_eff = the grain's mass, as both codes take it).
     let l = settling_law();
-    let (k, beta, mu) = (l.normal.stiffness(), l.normal.damping_ratio(), l.tangential.friction());
+    let (k, beta, mu) = (
+        l.normal.stiffness(),
+        l.normal.damping_ratio(),
+        l.tangential.friction(),
+    );
     let mean_mass = (0..e.len()).map(|i| e.mass(i)).sum::<f64>() / e.len() as f64;
     let gamma = 2.0 * beta * (k / mean_mass).sqrt();
     let walls: Vec<(DVec3, DVec3)> = e
@@ -160,10 +272,17 @@ fn read_data(file: &str, default: bool) -> Engine<LinearCoulomb> {
     for line in text.lines() {
         let t = line.trim();
         if t.starts_with("Atoms") || t.starts_with("Velocities") {
-            section = if t.starts_with("Atoms") { "atoms" } else { "vel" };
+            section = if t.starts_with("Atoms") {
+                "atoms"
+            } else {
+                "vel"
+            };
             continue;
         }
-        let f: Vec<f64> = t.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+        let f: Vec<f64> = t
+            .split_whitespace()
+            .filter_map(|s| s.parse().ok())
+            .collect();
         match section {
             "atoms" if f.len() == 7 => {
                 let p = DVec3::new(f[4], f[5], f[6]);
@@ -207,6 +326,20 @@ fn read_data(file: &str, default: bool) -> Engine<LinearCoulomb> {
     e
 }
 
+/// CPU time of this process's threads so far (s), from the kernel's per-thread run times
+/// (`/proc/self/task/*/schedstat`, nanoseconds): on a shared host a run's wall time counts the
+/// other sessions' work too, its CPU time does not (mostly: caches and the core are still shared).
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        * 1e-9
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
@@ -223,23 +356,33 @@ fn main() {
             pool.install(|| {
                 // The first step builds the lists: not timed (LAMMPS's setup is not either).
                 e.step().expect("stable");
-                let t = Instant::now();
+                let (t, cpu) = (Instant::now(), cpu_seconds());
                 for _ in 0..steps {
                     e.step().expect("stable");
                 }
-                let s = t.elapsed().as_secs_f64();
+                let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                let per = (steps * e.len()) as f64;
                 println!(
-                    "entrain: {} mobile grains, {threads} thread(s), {steps} steps in {s:.3} s: \
-                     {:.1} ns per mobile particle-step{}",
+                    "entrain: {} mobile grains, {threads} thread(s), {steps} steps in {s:.3} s \
+                     ({cpu:.3} s CPU): {:.1} ns per mobile particle-step ({:.1} ns CPU){}",
                     e.len(),
-                    1e9 * s / (steps * e.len()) as f64,
+                    1e9 * s / per,
+                    1e9 * cpu / per,
                     if default { " (PFC's full dashpot)" } else { "" }
+                );
+                let bed: usize = (0..e.len()).map(|i| e.contacts_with_history(i)).sum();
+                eprintln!(
+                    "  {:.2} candidate pairs and {:.2} bed and wall contacts per grain",
+                    e.pair_stats().0 as f64 / e.len() as f64,
+                    bed as f64 / e.len() as f64
                 );
             });
         }
         Some("grain") => grain(&args[1], args[2].parse().expect("steps")),
         _ => {
-            eprintln!("usage: peer data SCENE FILE | run FILE STEPS THREADS [default] | grain NxN STEPS");
+            eprintln!(
+                "usage: peer data SCENE FILE | run FILE STEPS THREADS [default] | grain NxN STEPS"
+            );
             std::process::exit(2);
         }
     }
@@ -249,7 +392,11 @@ fn main() {
 /// law, 7850 kg/m³, the paper scenario's step: 0.8 of the stability limit): LAMMPS's data and
 /// variables (`grain_NxN.data`), and this engine's µs per step over `steps` steps.
 fn grain(size: &str, steps: usize) {
-    let n: usize = size.split('x').next().and_then(|s| s.parse().ok()).expect("NxN");
+    let n: usize = size
+        .split('x')
+        .next()
+        .and_then(|s| s.parse().ok())
+        .expect("NxN");
     let d = 0.008;
     let (centres, rest) = entrain::dem::scenes::hex_layer(n, d);
     let count = centres.len();
@@ -270,13 +417,27 @@ fn grain(size: &str, steps: usize) {
     // The data file: the grain at rest and the bed (types 1 and 2).
     let file = format!("grain_{size}.data");
     let (lo, hi) = (
-        centres.iter().fold(DVec3::splat(f64::INFINITY), |a, c| a.min(*c)) - DVec3::splat(0.02),
-        centres.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, c| a.max(*c)) + DVec3::splat(0.05),
+        centres
+            .iter()
+            .fold(DVec3::splat(f64::INFINITY), |a, c| a.min(*c))
+            - DVec3::splat(0.02),
+        centres
+            .iter()
+            .fold(DVec3::splat(f64::NEG_INFINITY), |a, c| a.max(*c))
+            + DVec3::splat(0.05),
     );
     let mut text = format!(
         "entrain one grain for LAMMPS\n\n{} atoms\n2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms # sphere\n\n1 1 {d:e} 7850 {:e} {:e} {:e}\n",
         count + 1,
-        lo.x, hi.x, lo.y, hi.y, lo.z, hi.z, rest.x, rest.y, rest.z
+        lo.x,
+        hi.x,
+        lo.y,
+        hi.y,
+        lo.z,
+        hi.z,
+        rest.x,
+        rest.y,
+        rest.z
     );
     for (k, c) in centres.iter().enumerate() {
         writeln!(text, "{} 2 {d:e} 7850 {:e} {:e} {:e}", k + 2, c.x, c.y, c.z).unwrap();
@@ -295,13 +456,15 @@ fn grain(size: &str, steps: usize) {
     )
     .expect("writable");
     e.step().expect("stable");
-    let t = Instant::now();
+    let (t, cpu) = (Instant::now(), cpu_seconds());
     for _ in 0..steps {
         e.step().expect("stable");
     }
-    let s = t.elapsed().as_secs_f64();
+    let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
     println!(
-        "entrain: one grain on {count} bed spheres, {steps} steps in {s:.3} s: {:.3} µs per step",
-        1e6 * s / steps as f64
+        "entrain: one grain on {count} bed spheres, {steps} steps in {s:.3} s ({cpu:.3} s CPU): \
+         {:.3} µs per step ({:.3} µs CPU)",
+        1e6 * s / steps as f64,
+        1e6 * cpu / steps as f64
     );
 }
