@@ -59,14 +59,20 @@ fn pair_force_is_the_binary_impact_force() {
         (impulse - dp).length() < 1e-12 * dp.length(),
         "{impulse} vs {dp}"
     );
-    // e = exp(−π β/√(1 − β²)) for a dashpot that may pull; the discrete impact differs by the
-    // step's error, O((dt/t_c)²) with dt/t_c ≈ 0.02 here, so 1e-3 relative is generous.
+    // e = exp(−π β/√(1 − β²)) for a dashpot that may pull. The discrete impact differs from it
+    // at first order in the step: the dashpot's force c v_n switches on and off with the
+    // contact, and each switch is placed to within a step, so the impulse may be off by up to
+    // c v dt at each end: relative to μ (1 + e) v, at most 2 β ω dt/(1 + e) per end, with
+    // ω = √(k/μ) and c = 2 β √(μ k). The bound is 2 β ω dt (9.8e-2 here: the step is 0.2 of the
+    // stability limit); a wrong pair force (a missing dashpot, the wrong body's mass) is off by
+    // tens of percent. Measured: −1.9e-2.
     let e_closed = (-std::f64::consts::PI * BETA / (1.0 - BETA * BETA).sqrt()).exp();
     let expected = mu * (1.0 + e_closed) * v;
     let gap = impulse.x / expected - 1.0;
+    let bound = 2.0 * BETA * (K / mu).sqrt() * dt;
     assert!(
-        gap.abs() < 1e-3,
-        "impulse {:e} vs μ(1+e)v {expected:e}: {gap:e}",
+        gap.abs() < bound,
+        "impulse {:e} vs μ(1+e)v {expected:e}: {gap:e} (bound {bound:e})",
         impulse.x
     );
     assert!(impulse.y.abs() + impulse.z.abs() < 1e-12 * impulse.x);
