@@ -57,6 +57,12 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
+/// Withdraws an [`interrupt`], so that the next run starts: for a host that outlives an
+/// interrupted run (the Python package after a Ctrl-C), where the command line simply exits.
+pub fn clear_interrupt() {
+    INTERRUPTED.store(false, Ordering::SeqCst);
+}
+
 /// Why a scenario could not be read or run.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
