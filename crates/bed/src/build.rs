@@ -137,6 +137,7 @@ impl BedSpec {
                     }
                     PieceKind::Spheres { .. } => format!("pieces[{i}].kind.Spheres.spheres"),
                     PieceKind::Csv { path } => format!("pieces[{i}].kind.Csv ({path})"),
+                    PieceKind::Poured { .. } => format!("pieces[{i}].kind.Poured.grains"),
                 };
                 return Err(BedError::TooMany {
                     field,

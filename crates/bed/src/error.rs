@@ -336,8 +336,10 @@ impl BedError {
     }
 
     /// Wraps a semantic error with its file and, when its [`BedError::locus`] is written in
-    /// `text` (or a parent of it is), the line and column there.
-    pub(crate) fn located(self, file: &str, text: &str) -> BedError {
+    /// `text` (or a parent of it is), the line and column there. Public so that errors found
+    /// while resolving a spec outside this crate (a poured piece, by the DEM) are located like
+    /// the crate's own.
+    pub fn located(self, file: &str, text: &str) -> BedError {
         match self.in_file(file) {
             BedError::InFile { file, source } => {
                 let at = source

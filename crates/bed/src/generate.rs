@@ -203,5 +203,10 @@ pub(crate) fn generate(
             }
             Ok(0.0)
         }
+        // Refused by validation: a poured piece is resolved into spheres by the DEM first.
+        PieceKind::Poured { .. } => Err(BedError::Invalid {
+            field: format!("pieces[{i}].kind.Poured"),
+            message: "a Poured piece must be resolved by the DEM before the bed is built".into(),
+        }),
     }
 }

@@ -61,6 +61,7 @@ pub mod locate;
 mod overlap;
 mod place;
 pub mod pocket;
+pub mod poured;
 mod region;
 pub mod rng;
 mod search;
@@ -81,6 +82,7 @@ pub use pocket::{
     ChainLink, Downstream, INSIDE_TOLERANCE, Orientation, Placement, Pocket, RAY_TOLERANCE,
     SAME_REST_TOLERANCE,
 };
+pub use poured::{GrainSizes, MAX_POURED_GRAINS, PourSpec};
 pub use search::PocketCensus;
 pub use spec::{
     Anchor, BedSpec, DiameterDistribution, Flow, Jitter, Perturbation, PieceKind, PieceSpec,

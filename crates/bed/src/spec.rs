@@ -10,6 +10,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{BedError, Result};
+use crate::poured::{GrainSizes, PourSpec};
 
 /// A whole bed: pieces of spheres, walls, and optionally where the grain goes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,6 +98,117 @@ pub enum PieceKind {
         /// Path of the CSV file.
         path: String,
     },
+    /// Grains rained onto what is below (the fixed spheres of the pieces before this one and
+    /// the bed's walls) and settled by the DEM (`entrain_dem::pour`), then frozen: the fields
+    /// of [`PourSpec`]. The DEM resolves the piece into a `Spheres` piece before the bed is
+    /// built (`entrain_dem::pour::resolve`; the runner does it): building a bed that still has a
+    /// `Poured` piece is an error.
+    Poured {
+        /// Seed of the sizes and the release (see [`PourSpec::seed`]).
+        seed: u64,
+        /// Grains poured, in [1, 20000].
+        grains: u32,
+        /// Their size distribution.
+        diameter: GrainSizes,
+        /// Side walls in x during the pour (m).
+        x: (f64, f64),
+        /// Side walls in y during the pour (m).
+        y: (f64, f64),
+        /// Friction μ of the pour's contacts, in [0, 10] (default 0.5).
+        #[serde(
+            default = "default_pour_friction",
+            skip_serializing_if = "is_default_pour_friction"
+        )]
+        friction: f64,
+        /// Rest level: mean kinetic energy per grain over m̄ g d̄, in [1e-12, 1e-2] (default 1e-7).
+        #[serde(
+            default = "default_rest_energy",
+            skip_serializing_if = "is_default_rest_energy"
+        )]
+        rest_energy: f64,
+        /// Longest pour (s), in (0, 100] (default 5).
+        #[serde(
+            default = "default_pour_time",
+            skip_serializing_if = "is_default_pour_time"
+        )]
+        max_time_s: f64,
+        /// A grain's overlap under its own weight over its diameter, in [1e-7, 1e-3] (default 1e-4).
+        #[serde(
+            default = "default_softness",
+            skip_serializing_if = "is_default_softness"
+        )]
+        softness: f64,
+    },
+}
+
+impl PieceKind {
+    /// The pour of a `Poured` piece, as one value (`None` for the other kinds).
+    pub fn pour(&self) -> Option<PourSpec> {
+        match self {
+            PieceKind::Poured {
+                seed,
+                grains,
+                diameter,
+                x,
+                y,
+                friction,
+                rest_energy,
+                max_time_s,
+                softness,
+            } => Some(PourSpec {
+                seed: *seed,
+                grains: *grains,
+                diameter: diameter.clone(),
+                x: *x,
+                y: *y,
+                friction: *friction,
+                rest_energy: *rest_energy,
+                max_time_s: *max_time_s,
+                softness: *softness,
+            }),
+            _ => None,
+        }
+    }
+
+    /// The `Poured` piece kind of a pour (the inverse of [`PieceKind::pour`]).
+    pub fn poured(p: PourSpec) -> PieceKind {
+        PieceKind::Poured {
+            seed: p.seed,
+            grains: p.grains,
+            diameter: p.diameter,
+            x: p.x,
+            y: p.y,
+            friction: p.friction,
+            rest_energy: p.rest_energy,
+            max_time_s: p.max_time_s,
+            softness: p.softness,
+        }
+    }
+}
+
+fn default_pour_friction() -> f64 {
+    crate::poured::DEFAULT_POUR_FRICTION
+}
+fn is_default_pour_friction(x: &f64) -> bool {
+    *x == crate::poured::DEFAULT_POUR_FRICTION
+}
+fn default_rest_energy() -> f64 {
+    crate::poured::DEFAULT_REST_ENERGY
+}
+fn is_default_rest_energy(x: &f64) -> bool {
+    *x == crate::poured::DEFAULT_REST_ENERGY
+}
+fn default_pour_time() -> f64 {
+    crate::poured::DEFAULT_POUR_TIME_S
+}
+fn is_default_pour_time(x: &f64) -> bool {
+    *x == crate::poured::DEFAULT_POUR_TIME_S
+}
+fn default_softness() -> f64 {
+    crate::poured::DEFAULT_SOFTNESS
+}
+fn is_default_softness(x: &f64) -> bool {
+    *x == crate::poured::DEFAULT_SOFTNESS
 }
 
 /// Stacking of hexagonal layers.

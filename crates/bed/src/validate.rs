@@ -71,6 +71,21 @@ pub(crate) fn validate_piece(
             }
             Nominal::List(spheres)
         }
+        PieceKind::Poured { .. } => {
+            if let Some(spec) = piece.kind.pour() {
+                spec.validate(&f("kind.Poured"))?;
+            }
+            if piece.perturb.is_some() {
+                return Err(BedError::Invalid {
+                    field: f("perturb"),
+                    message: "does not apply to a Poured piece: its sizes are its `diameter` and its randomness its `seed`".into(),
+                });
+            }
+            return Err(BedError::Invalid {
+                field: f("kind.Poured"),
+                message: "a Poured piece is made by the DEM before the bed is built: resolve it with `entrain_dem::pour::resolve` (the `entrain` runner does this), which replaces it by the settled grains".into(),
+            });
+        }
     };
     if let Some(p) = &piece.perturb {
         validate_perturbation(p, nominal, i)?;
@@ -179,6 +194,11 @@ pub(crate) fn diameter_range(
         (PieceKind::Spheres { spheres, .. }, _) => (spheres, "Spheres.spheres"),
         (PieceKind::Csv { .. }, Some(l)) => (l, "Csv"),
         (PieceKind::Csv { .. }, None) => (&[], "Csv"),
+        (PieceKind::Poured { diameter, .. }, _) => {
+            let (lo, hi) = diameter.range();
+            let f = format!("pieces[{i}].kind.Poured.diameter");
+            return Some([(lo, f.clone()), (hi, f)]);
+        }
     };
     let by =
         |a: &(usize, &SphereSpec), b: &(usize, &SphereSpec)| a.1.diameter.total_cmp(&b.1.diameter);
@@ -199,6 +219,7 @@ pub(crate) fn count(piece: &PieceSpec, list: Option<&[SphereSpec]>) -> u128 {
         }
         PieceKind::Spheres { spheres, .. } => spheres.len() as u128,
         PieceKind::Csv { .. } => list.map_or(0, |l| l.len() as u128),
+        PieceKind::Poured { grains, .. } => u128::from(*grains),
     }
 }
 

@@ -42,6 +42,7 @@ mod friction;
 mod integrate;
 mod pair_contacts;
 mod parallel;
+pub mod pour;
 pub mod record;
 mod run;
 pub mod scenes;
