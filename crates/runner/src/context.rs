@@ -53,6 +53,9 @@ pub struct Context {
     pub law: LawSpec,
     /// The built bed (with a placement).
     pub bed: Bed,
+    /// The report of each poured piece of the bed (its index and what was measured); empty
+    /// when the bed has none.
+    pub pours: Vec<(usize, entrain_dem::pour::PourReport)>,
     /// The start pocket as the rolling model sees it, with the scenario's density and gravity.
     pub pivot: Pivot,
     /// Its scales (W, t_ff, m g d).

@@ -27,6 +27,7 @@ pub mod figures;
 pub mod level;
 pub mod limits;
 pub mod outdir;
+pub mod poured;
 pub mod records;
 pub mod response;
 pub mod results;

@@ -159,6 +159,12 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
     )
     .with_plots(loaded.scenario.outputs.plots)
     .with_shard(options.shard);
+    // A bed with poured pieces is written as it settled (with the placed grain), so that it can
+    // be looked at (ParaView) or read back as a `Csv` piece: `bed_poured.csv`,
+    // `bed_poured_spheres.vtp` (and `_walls.vtp` with walls).
+    if !loaded.context.pours.is_empty() && options.shard.is_none_or(|s| s.index == 0) {
+        sink.wrote(loaded.context.bed.export(out.join("bed_poured"))?);
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()

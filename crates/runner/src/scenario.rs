@@ -197,16 +197,17 @@ pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, RunnerEr
         }
     };
     law.validate().map_err(|e| err("law", format!("{e}")))?;
-    let bed = match &scenario.bed {
-        Source::Inline(spec) => spec
-            .build_in(base)
-            .map_err(|e| err("bed", format!("{e}")))?,
+    // A poured piece is poured here, by the DEM, before the bed is built.
+    let (bed, pours) = match &scenario.bed {
+        Source::Inline(spec) => {
+            crate::poured::build(spec, base).map_err(|e| err("bed", format!("{e}")))?
+        }
         Source::Path(p) => {
             let file = base.join(p);
             if let Err(e) = std::fs::metadata(&file) {
                 return Err(unreadable("bed", &file, &e));
             }
-            entrain_bed::load(&file)?
+            crate::poured::load(&file)?
         }
     };
     let Some(placement) = bed.placement.as_ref() else {
@@ -222,6 +223,7 @@ pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, RunnerEr
         text,
         law,
         bed,
+        pours,
         pivot,
         units: Units::of(&pivot),
         density: scenario.density,

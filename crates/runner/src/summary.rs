@@ -62,6 +62,7 @@ pub fn write(out: &Path, loaded: &Loaded, run: &Run<'_>) -> Result<PathBuf, Runn
             "walls": c.bed.walls.len(),
             "pockets": c.bed.pockets.len(),
             "materials": c.bed.materials,
+            "poured": crate::poured::summary(&c.pours),
         },
         "grain": {
             "diameter_m": pl.grain_diameter(),

@@ -55,8 +55,9 @@ pub struct DistributionSpec {
     /// The bed whose seeds are studied: `Inline((pieces: …))` or `Path("beds/….ron")`
     /// (relative to the scenario). Its placement, if any, is ignored.
     pub bed: Source<BedSpec>,
-    /// Beds: seed k = 0, 1, … seeds − 1 adds k to every perturbation seed of the bed (k = 0 is
-    /// the bed as written). In [1, 10000]; more than 1 needs a perturbed piece. Default 1.
+    /// Beds: seed k = 0, 1, … seeds − 1 adds k to every perturbation seed and every poured
+    /// piece's seed of the bed (k = 0 is the bed as written). In [1, 10000]; more than 1 needs a
+    /// perturbed or poured piece. Default 1.
     #[serde(default = "one")]
     pub seeds: u32,
     /// Only pockets whose grain rests (centre) inside this region (a bed `Region`, m); the
@@ -141,8 +142,8 @@ impl DistributionSpec {
                 (spec, base)
             }
         };
-        let first = sample::seeded(&spec, 0)
-            .build_in(&base)
+        // Poured pieces are poured here (seed 0), and again for every other seed.
+        let (first, _) = crate::poured::build(&sample::seeded(&spec, 0), &base)
             .map_err(|e| ctx.error("bed", e.to_string()))?;
         let radii = first.fixed.radii();
         if radii.is_empty() {
@@ -186,9 +187,9 @@ impl DistributionSpec {
                 let bed = if k == 0 {
                     beds.first.clone()
                 } else {
-                    sample::seeded(&beds.spec, k)
-                        .build_in(&beds.base)
+                    crate::poured::build(&sample::seeded(&beds.spec, k), &beds.base)
                         .map_err(|e| ctx.error("seeds", format!("seed {k}: {e}")))?
+                        .0
                 };
                 let d = self.grain_ratios[r] * beds.mean_diameter;
                 let (result, pockets) = match sample::evaluate(&bed, k, r, d, &setup) {
@@ -388,11 +389,14 @@ impl StudySpec for DistributionSpec {
             )?;
         }
         let beds = self.beds(ctx)?;
-        if self.seeds > 1 && beds.spec.pieces.iter().all(|p| p.perturb.is_none()) {
+        let random = |p: &entrain_bed::PieceSpec| {
+            p.perturb.is_some() || matches!(p.kind, entrain_bed::PieceKind::Poured { .. })
+        };
+        if self.seeds > 1 && !beds.spec.pieces.iter().any(random) {
             return Err(ctx.error(
                 "seeds",
                 format!(
-                    "{} seeds of a bed with no perturbed piece are {} identical beds: add `perturb: Some((seed: …, …))` to a piece, or use seeds: 1",
+                    "{} seeds of a bed with no perturbed or poured piece are {} identical beds: add `perturb: Some((seed: …, …))` to a piece, or use seeds: 1",
                     self.seeds, self.seeds
                 ),
             ));

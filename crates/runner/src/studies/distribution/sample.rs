@@ -117,14 +117,17 @@ pub struct Setup<'a> {
     pub region: Option<&'a entrain_bed::Region>,
 }
 
-/// The bed spec of seed `k`: every perturbation's seed advanced by k (wrapping), the placement
-/// dropped (the study places the grain in each pocket itself).
+/// The bed spec of seed `k`: every perturbation's and every poured piece's seed advanced by k
+/// (wrapping), the placement dropped (the study places the grain in each pocket itself).
 pub fn seeded(spec: &BedSpec, k: u32) -> BedSpec {
     let mut s = spec.clone();
     s.placement = None;
     for piece in &mut s.pieces {
         if let Some(p) = piece.perturb.as_mut() {
             p.seed = p.seed.wrapping_add(u64::from(k));
+        }
+        if let entrain_bed::PieceKind::Poured { seed, .. } = &mut piece.kind {
+            *seed = seed.wrapping_add(u64::from(k));
         }
     }
     s
