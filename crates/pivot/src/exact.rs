@@ -509,8 +509,12 @@ pub fn critical_duration(
     };
     let g = |t: f64| -> Result<f64> { Ok(mobility(pivot, shape, amplitude, t, &opts)? - lambda) };
     // Bracket from the closed form's scale: grow the upper end until λ is reached.
+    // The closed form can answer NaN where its linearisation does not hold (a poured bed's
+    // pocket with θ0 = 86° on a steeply tilted pivot axis did): then start from t_ff.
     let hi = crate::closed_form::ClosedForm::new(*pivot)
         .duration(amplitude, lambda)
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
         .unwrap_or(pivot.free_fall_time());
     let (mut lo, hi, _) = grow_up(0.0, hi, 2.0, 60, |t| -> Result<bool> { Ok(g(t)? < 0.0) })
         .map_err(PivotError::searching("duration"))?;
@@ -552,6 +556,8 @@ pub fn critical_force(
     let threshold = pivot.static_threshold() * pivot.weight;
     let guess = crate::closed_form::ClosedForm::new(*pivot)
         .force(duration, lambda)
+        .ok()
+        .filter(|f| f.is_finite() && *f > threshold)
         .unwrap_or(2.0 * threshold);
     let (lo, hi, _) = grow_up(threshold, guess, 2.0, 80, |f| -> Result<bool> {
         Ok(g(f)? < 0.0)
