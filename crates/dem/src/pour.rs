@@ -16,10 +16,12 @@
 //! 0.5 on the normal dashpot (the paper's Table 1; restitution 0.30 with the no-tension cut-off
 //! used here, so a contact never pulls), no shear dashpot, μ the piece's `friction` on every
 //! contact, no rolling resistance; the step is half the engine's stability limit for 12
-//! contacts a grain. After the top of the cloud has had time to fall to the base, a background
-//! damping (the settling law's, [`QUENCH_RATE`]) relaxes every velocity and spin, and the mean
-//! kinetic energy per grain is checked every [`CHECK_STEPS`] steps; the pour is frozen when it
-//! is below `rest_energy` × m̄ g d̄. The packing fraction of a poured bed depends on this protocol — the
+//! contacts a grain. A background damping (the settling law's, [`QUENCH_RATE`]) relaxes every
+//! velocity and spin throughout, so the grains rain at a terminal speed of √(2 g d̄) — a pour
+//! like a slow rain or a settling through a viscous fluid, not a drop from a height. After the
+//! top of the cloud has had time to fall freely to the base, the mean kinetic energy per grain
+//! is checked every [`CHECK_STEPS`] steps; the pour is frozen when it is below `rest_energy` ×
+//! m̄ g d̄. The packing fraction of a poured bed depends on this protocol — the
 //! friction, the damping, the height of fall, the rate of deposition — which is why the
 //! published values for poured spheres are a range (random loose ≈ 0.55–0.60, Onoda & Liniger
 //! 1990, to random close ≈ 0.64, Scott & Kilgour 1969), not a number.
@@ -84,13 +86,14 @@ const POUR_DAMPING: f64 = 0.5;
 /// grew slowly at rest (measured: a wall grain spinning up to 4 rad/s over a second, the pour
 /// never at rest), with 12 it does not.
 const POUR_COORDINATION: usize = 12;
-/// The background damping of the settling law, in units of 1/t_ff (t_ff = √(2 d̄/g)): once the
-/// cloud has had time to land, every velocity and spin is multiplied by e^(−rate Δt/t_ff) every
-/// [`CHECK_STEPS`] steps. Without it a frictional pile of spheres keeps a few grains rolling on
-/// its surface or spinning in a loose cage for seconds (no contact resists pure rolling or
-/// spinning about a lone contact), and the pour never reaches a low rest level; at one e-fold
-/// per t_ff it stops them within a few t_ff and barely touches the deposition, which is over
-/// by then.
+/// The background damping of the settling law, in units of 1/t_ff (t_ff = √(2 d̄/g)): every
+/// [`CHECK_STEPS`] steps, every velocity and spin is multiplied by e^(−rate Δt/t_ff). The grains
+/// then rain at a terminal speed g t_ff/rate = √(2 g d̄) (at rate 1: the speed of a free fall
+/// through half a diameter), so that the overlap of an impact stays ~1.4 % of a diameter at the
+/// default softness (free-falling from ten grains up they reached 9 % of a radius, and a pour of
+/// mixed sizes went past the engine's 10 % limit); and a frictional pile of spheres, which keeps
+/// a few grains rolling on its surface or spinning in a loose cage for seconds (no contact
+/// resists pure rolling, or spinning about a lone contact), comes to rest within a few t_ff.
 pub const QUENCH_RATE: f64 = 1.0;
 
 /// A pour that did not give a bed: what went wrong, and which field of the piece to change.
@@ -351,16 +354,16 @@ pub fn pour(spec: &PourSpec, below: &Bed) -> Result<Poured, PourError> {
         for _ in 0..CHECK_STEPS {
             e.step()?;
         }
-        if e.time() < fall {
-            continue;
-        }
         // The settling law's background damping: velocities and spins relax at the rate
-        // 1/t_ff once the cloud has landed (see QUENCH_RATE).
+        // QUENCH_RATE/t_ff.
         let keep = (-QUENCH_RATE * (CHECK_STEPS as f64 * dt) / t_ff).exp();
         for i in 0..e.len() {
             let (v, w) = (e.velocity(i), e.angular_velocity(i));
             e.set_velocity(i, v * keep);
             e.set_angular_velocity(i, w * keep);
+        }
+        if e.time() < fall {
+            continue;
         }
         let ke = kinetic(&e);
         if ke <= spec.rest_energy {

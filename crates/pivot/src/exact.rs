@@ -557,7 +557,7 @@ pub fn critical_force(
     let guess = crate::closed_form::ClosedForm::new(*pivot)
         .force(duration, lambda)
         .ok()
-        .filter(|f| f.is_finite() && *f > threshold)
+        .filter(|f| f.is_finite() && *f > 0.0)
         .unwrap_or(2.0 * threshold);
     let (lo, hi, _) = grow_up(threshold, guess, 2.0, 80, |f| -> Result<bool> {
         Ok(g(f)? < 0.0)
