@@ -55,6 +55,18 @@ fn help_and_version_describe_the_tool() {
     );
 }
 
+/// A bed with a poured piece: `check` pours it (the DEM, in seconds) and describes the settled
+/// bed and the grain's pocket on it.
+#[test]
+fn check_pours_a_poured_bed() {
+    let out = entrain(&["check", "scenarios/poured.ron"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    for part in ["valid", "300 fixed spheres", "θ0 = ", "poured (Distribution)"] {
+        assert!(t.contains(part), "{part} in {t}");
+    }
+}
+
 #[test]
 fn check_prints_the_physics() {
     let out = entrain(&["check", "scenarios/paper.ron"]);

@@ -401,3 +401,131 @@ impl PourSpec {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn draw(sizes: &GrainSizes, n: usize) -> Vec<f64> {
+        let mut rng = Rng::new(7);
+        (0..n).map(|_| sizes.sample(&mut rng)).collect()
+    }
+
+    /// A sieve curve is by mass: the mass fraction of the drawn grains finer than each sieve is
+    /// the curve's fraction passing there. The coarsest fifth of the mass is ~1 % of the grains,
+    /// so 4 × 10⁵ grains are drawn for a noise of ~0.003 on the fractions.
+    #[test]
+    fn a_sieve_curve_gives_its_mass_fractions() {
+        let curve = vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)];
+        let sizes = GrainSizes::Sieve {
+            curve: curve.clone(),
+        };
+        sizes.validate("d").unwrap();
+        let d = draw(&sizes, 400_000);
+        let mass: f64 = d.iter().map(|d| d.powi(3)).sum();
+        for &(sieve, passing) in &curve[1..curve.len() - 1] {
+            let finer: f64 = d.iter().filter(|&&x| x < sieve).map(|d| d.powi(3)).sum();
+            assert!(
+                (finer / mass - passing).abs() < 0.01,
+                "{sieve}: {} against {passing}",
+                finer / mass
+            );
+        }
+        assert!(d.iter().all(|&x| (0.002..=0.016).contains(&x)));
+    }
+
+    /// A log-normal's median is its `median`; a normal's mean its `mean`; every draw in range.
+    #[test]
+    fn normal_and_log_normal_draws_have_their_centre() {
+        let ln = GrainSizes::LogNormal {
+            median: 0.008,
+            sigma: 0.3,
+            min: 0.002,
+            max: 0.032,
+        };
+        let mut d = draw(&ln, 20_001);
+        d.sort_by(f64::total_cmp);
+        assert!((d[10_000] / 0.008 - 1.0).abs() < 0.02, "median {}", d[10_000]);
+        let n = GrainSizes::Normal {
+            mean: 0.008,
+            std: 0.001,
+            min: 0.006,
+            max: 0.010,
+        };
+        let d = draw(&n, 20_000);
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        assert!((mean / 0.008 - 1.0).abs() < 0.005, "mean {mean}");
+        assert!(d.iter().all(|&x| (0.006..=0.010).contains(&x)));
+        assert_eq!(
+            draw(&GrainSizes::Equal { diameter: 0.008 }, 3),
+            vec![0.008; 3]
+        );
+    }
+
+    /// Bad distributions are refused naming the field and the valid range.
+    #[test]
+    fn bad_distributions_name_the_field() {
+        let bad = [
+            (
+                GrainSizes::Uniform {
+                    min: 0.008,
+                    max: 0.004,
+                },
+                "d.Uniform.max",
+            ),
+            (
+                GrainSizes::Sieve {
+                    curve: vec![(0.004, 0.0), (0.004, 1.0)],
+                },
+                "d.Sieve.curve[1].0",
+            ),
+            (
+                GrainSizes::Sieve {
+                    curve: vec![(0.004, 0.1), (0.008, 1.0)],
+                },
+                "d.Sieve.curve[0].1",
+            ),
+            (
+                GrainSizes::Sieve {
+                    curve: vec![(0.004, 0.0)],
+                },
+                "d.Sieve.curve",
+            ),
+            (
+                GrainSizes::LogNormal {
+                    median: 0.008,
+                    sigma: -1.0,
+                    min: 0.004,
+                    max: 0.012,
+                },
+                "d.LogNormal.sigma",
+            ),
+            (GrainSizes::Equal { diameter: 0.0 }, "d.Equal.diameter"),
+        ];
+        for (sizes, field) in bad {
+            let e = sizes.validate("d").unwrap_err().to_string();
+            assert!(e.starts_with(field), "{e}");
+        }
+    }
+
+    /// The RON spelling of a poured piece reads, writes back (defaults omitted) and reads again
+    /// to the same spec; building it unresolved says what to do.
+    #[test]
+    fn a_poured_piece_reads_and_writes_as_ron() {
+        let text = r#"(
+            pieces: [(kind: Poured(seed: 3, grains: 200, x: (0.0, 0.08), y: (0.0, 0.08),
+                diameter: Sieve(curve: [(0.004, 0.0), (0.008, 0.5), (0.012, 1.0)]), friction: 0.3))],
+            walls: [HalfSpace(point: (0, 0, 0), normal: (0, 0, 1))],
+        )"#;
+        let spec = crate::BedSpec::from_ron(text, "poured.ron").unwrap();
+        let p = spec.pieces[0].kind.pour().unwrap();
+        assert_eq!((p.seed, p.grains, p.friction), (3, 200, 0.3));
+        assert_eq!(p.softness, DEFAULT_SOFTNESS);
+        let back = spec.to_ron().unwrap();
+        assert!(!back.contains("softness"), "{back}");
+        assert_eq!(crate::BedSpec::from_ron(&back, "back.ron").unwrap(), spec);
+        let e = crate::from_ron(text, "poured.ron", std::path::Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains("poured.ron:2:"), "{e}");
+        assert!(e.to_string().contains("entrain_dem::pour::resolve"), "{e}");
+    }
+}
