@@ -362,11 +362,9 @@ pub fn pour(spec: &PourSpec, below: &Bed) -> Result<Poured, PourError> {
             e.set_velocity(i, v * keep);
             e.set_angular_velocity(i, w * keep);
         }
-        if e.time() < fall {
-            continue;
-        }
+        let settling = e.time() >= fall;
         let ke = kinetic(&e);
-        if ke <= spec.rest_energy {
+        if settling && ke <= spec.rest_energy {
             break ke;
         }
         if let Some(i) = (0..e.len()).find(|&i| e.position(i).z < lowest) {
@@ -381,13 +379,20 @@ pub fn pour(spec: &PourSpec, below: &Bed) -> Result<Poured, PourError> {
             });
         }
         if e.time() >= spec.max_time_s {
+            let why = if settling {
+                format!(
+                    "the mean kinetic energy per grain is {ke:.3e} m̄ g d̄, above rest_energy = {:e}",
+                    spec.rest_energy
+                )
+            } else {
+                format!("the top of the cloud needs ~{fall:.3} s to land")
+            };
             return Err(PourError::Field {
                 field: "max_time_s",
                 message: format!(
-                    "not at rest after {} s ({} steps): the mean kinetic energy per grain is {ke:.3e} m̄ g d̄, above rest_energy = {:e}; raise max_time_s (or rest_energy)",
+                    "not at rest after {} s ({} steps): {why}; raise max_time_s (or rest_energy)",
                     spec.max_time_s,
                     e.steps(),
-                    spec.rest_energy
                 ),
             });
         }
