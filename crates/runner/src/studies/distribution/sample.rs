@@ -177,7 +177,7 @@ pub fn model(
 }
 
 /// The exact model's critical pulse for `level` at F/W = `f`: (T/t_ff, I/(W t_ff)), or `None`
-/// below the pocket's static threshold.
+/// below the pocket's static threshold or when no duration reaches the level.
 pub fn critical(
     pivot: &Pivot,
     shape: Shape,
@@ -193,15 +193,27 @@ pub fn critical(
     // models without one). Its energy-integral quadrature (`entrain_pivot::reference`) is
     // faster for rectangular pulses but was seen to stall on some perturbed pockets near their
     // static threshold, so the integration is used throughout.
-    let value = threshold(
+    let found = threshold(
         &exact,
         shape,
         level,
         Given::Force(units.force(f)),
         f64::NAN,
         1e-3,
-    )?
-    .value;
+    );
+    let value = match found {
+        Ok(t) => t.value,
+        // No duration, however long, reaches the level: above its static threshold the force
+        // still cannot carry the grain to the crest (seen on a poured bed's pocket whose pivot
+        // axis is steeply tilted, where the force's moment vanishes before the crest). Like a
+        // force below the threshold: no pulse entrains, the duration is +∞.
+        Err(RunnerError::Pivot(entrain_pivot::PivotError::NoBracket {
+            what: "duration",
+            lo,
+            ..
+        })) if lo >= pivot.free_fall_time() => return Ok(None),
+        Err(e) => return Err(e),
+    };
     let t_norm = units.t_norm(value);
     Ok(Some((t_norm, impulse_norm(shape, f, t_norm))))
 }
