@@ -62,7 +62,12 @@ fn check_pours_a_poured_bed() {
     let out = entrain(&["check", "scenarios/poured.ron"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let t = text(&out.stdout);
-    for part in ["valid", "300 fixed spheres", "θ0 = ", "poured (Distribution)"] {
+    for part in [
+        "valid",
+        "300 fixed spheres",
+        "θ0 = ",
+        "poured (Distribution)",
+    ] {
         assert!(t.contains(part), "{part} in {t}");
     }
 }

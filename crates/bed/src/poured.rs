@@ -445,7 +445,11 @@ mod tests {
         };
         let mut d = draw(&ln, 20_001);
         d.sort_by(f64::total_cmp);
-        assert!((d[10_000] / 0.008 - 1.0).abs() < 0.02, "median {}", d[10_000]);
+        assert!(
+            (d[10_000] / 0.008 - 1.0).abs() < 0.02,
+            "median {}",
+            d[10_000]
+        );
         let n = GrainSizes::Normal {
             mean: 0.008,
             std: 0.001,

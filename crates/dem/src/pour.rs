@@ -51,7 +51,9 @@ use std::time::Instant;
 use entrain_base::Grid;
 use entrain_bed::rng::Rng;
 use entrain_bed::{Bed, BedError, BedSpec, PieceKind, PourSpec, SphereSpec, WallShape};
-use entrain_contact::{Body, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Plane, Tension};
+use entrain_contact::{
+    Body, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Plane, Tension,
+};
 use glam::DVec3;
 
 use crate::{DemError, Engine, FixedSpheres, TimeStep, Wall};
@@ -308,17 +310,11 @@ pub fn pour(spec: &PourSpec, below: &Bed) -> Result<Poured, PourError> {
         (DVec3::new(0.0, y0, 0.0), DVec3::Y),
         (DVec3::new(0.0, y1, 0.0), -DVec3::Y),
     ] {
-        e.add_wall(Wall::Plane(
-            Plane::new(p, normal).map_err(DemError::from)?,
-        ));
+        e.add_wall(Wall::Plane(Plane::new(p, normal).map_err(DemError::from)?));
     }
     let v_scale = 0.1 * (g * d_mean).sqrt();
     for (k_grain, &d) in diameters.iter().enumerate() {
-        let (i, j, l) = (
-            k_grain % nx,
-            (k_grain / nx) % ny,
-            k_grain / per_layer,
-        );
+        let (i, j, l) = (k_grain % nx, (k_grain / nx) % ny, k_grain / per_layer);
         let jitter = 0.04 * d_max;
         let p = DVec3::new(
             x0 + margin + i as f64 * s + jitter * (2.0 * rng.uniform() - 1.0),
@@ -642,7 +638,13 @@ mod tests {
         assert!((half / v - 0.5).abs() < 1e-12, "{}", half / v);
         let quarter = sphere_in_box(DVec3::ZERO, r, DVec3::new(0.0, 0.0, -1.0), DVec3::ONE);
         assert!((quarter / v - 0.25).abs() < 1e-12, "{}", quarter / v);
-        assert_eq!(sphere_in_box(DVec3::ZERO, r, DVec3::splat(-1.0), DVec3::ONE), v);
-        assert_eq!(sphere_in_box(DVec3::ZERO, r, DVec3::ONE, DVec3::splat(2.0)), 0.0);
+        assert_eq!(
+            sphere_in_box(DVec3::ZERO, r, DVec3::splat(-1.0), DVec3::ONE),
+            v
+        );
+        assert_eq!(
+            sphere_in_box(DVec3::ZERO, r, DVec3::ONE, DVec3::splat(2.0)),
+            0.0
+        );
     }
 }

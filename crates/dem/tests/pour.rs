@@ -212,7 +212,11 @@ fn with(edit: impl FnOnce(&mut PourSpec)) -> BedSpec {
 #[test]
 fn bad_pours_are_refused_naming_the_field_and_the_range() {
     let cases: Vec<(BedSpec, &str, &str)> = vec![
-        (with(|p| p.grains = 0), "pieces[0].kind.Poured.grains", "[1, 20000]"),
+        (
+            with(|p| p.grains = 0),
+            "pieces[0].kind.Poured.grains",
+            "[1, 20000]",
+        ),
         (
             with(|p| p.friction = -1.0),
             "pieces[0].kind.Poured.friction",

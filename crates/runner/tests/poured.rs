@@ -15,11 +15,14 @@ fn root() -> PathBuf {
 #[test]
 fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
     let mut loaded = load(&root().join("scenarios/poured.ron")).unwrap();
-    assert_eq!(loaded.context.pours.len(), 1, "the scenario's bed is poured");
+    assert_eq!(
+        loaded.context.pours.len(),
+        1,
+        "the scenario's bed is poured"
+    );
     assert_eq!(loaded.context.bed.fixed.len(), 300);
     loaded.scenario.outputs.plots = false;
-    let out =
-        std::env::temp_dir().join(format!("entrain-runner-poured-{}", std::process::id()));
+    let out = std::env::temp_dir().join(format!("entrain-runner-poured-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     run(
         &loaded,
