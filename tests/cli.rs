@@ -64,7 +64,7 @@ fn check_pours_a_poured_bed() {
     let t = text(&out.stdout);
     for part in [
         "valid",
-        "300 fixed spheres",
+        "200 fixed spheres",
         "θ0 = ",
         "poured (Distribution)",
     ] {

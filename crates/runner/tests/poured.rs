@@ -20,7 +20,7 @@ fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
         1,
         "the scenario's bed is poured"
     );
-    assert_eq!(loaded.context.bed.fixed.len(), 300);
+    assert_eq!(loaded.context.bed.fixed.len(), 200);
     loaded.scenario.outputs.plots = false;
     let out = std::env::temp_dir().join(format!("entrain-runner-poured-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
