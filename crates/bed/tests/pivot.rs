@@ -17,6 +17,16 @@ fn beds() -> Vec<std::path::PathBuf> {
 fn placement_and_pivot_model_agree_on_the_start_pocket() {
     let mut checked = 0;
     for path in beds() {
+        // A poured bed is made by the DEM, which this crate cannot run: the runner's tests
+        // (`every_shipped_scenario_validates`, `tests/poured.rs`) check it.
+        let spec = entrain_bed::BedSpec::from_file(&path).unwrap();
+        if spec
+            .pieces
+            .iter()
+            .any(|p| matches!(p.kind, entrain_bed::PieceKind::Poured { .. }))
+        {
+            continue;
+        }
         let bed = load(&path).unwrap();
         let Some(placement) = bed.placement.as_ref() else {
             continue;
