@@ -8,6 +8,7 @@
 //! ```text
 //! cargo run --release -p entrain-benches --bin track -- record [note]   # counts + medians, a row each
 //! cargo run --release -p entrain-benches --bin track -- counts [note]   # counts only (no criterion)
+//! cargo run --release -p entrain-benches --bin track -- runs [record [note]]  # a run over the bare step
 //! cargo run --release -p entrain-benches --bin track -- table           # the history as markdown
 //! cargo run --release -p entrain-benches --bin track -- plot            # docs/figures/perf_history.*
 //! ```
@@ -373,16 +374,96 @@ fn plot() {
     }
 }
 
+/// Instructions per step of the paper's pocket under Fig. 11a's pulse (`run_steps`, an example
+/// of `entrain-runner`): the bare steps, the Run study's run and a threshold search's run (λ =
+/// 0.27), each less the fixed costs (`run_steps none`) over its steps; the bare steps are counted
+/// over as many steps as each run took, so every ratio compares the same stretch of trajectory.
+/// Returns (benchmark, instructions per step) as `dem_run` names them.
+fn run_counts() -> Vec<(String, f64)> {
+    run(Command::new("cargo").current_dir(examples_root()).args([
+        "build",
+        "--release",
+        "-p",
+        "entrain-runner",
+        "--example",
+        "run_steps",
+    ]));
+    let bin = examples_root().join("target/release/examples/run_steps");
+    // The steps each run takes, from a run outside callgrind (the same deterministic run).
+    let steps = |mode: &str| -> u64 {
+        let out = run(Command::new(&bin).arg(mode));
+        out.split_whitespace()
+            .next()
+            .and_then(|s| s.parse().ok())
+            .expect("run_steps prints its steps first")
+    };
+    let args = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let none = collected("run_steps", &args(&["none"]));
+    let per = |mode: &[&str], n: u64| (collected("run_steps", &args(mode)) - none) / n as f64;
+    let (n_run, n_threshold) = (steps("run"), steps("threshold"));
+    let (nr, nt) = (n_run.to_string(), n_threshold.to_string());
+    let bare_run = per(&["bare", &nr], n_run);
+    let bare_threshold = per(&["bare", &nt], n_threshold);
+    let study = per(&["run"], n_run);
+    let threshold = per(&["threshold"], n_threshold);
+    println!("paper pocket, F/W = 2 for 0.05 t_ff; instructions per step (callgrind):");
+    println!("  (a) bare steps over the run's {n_run} steps: {bare_run:.1}");
+    println!(
+        "  (b) the Run study's run (fig11a_subcritical): {study:.1}, {:.3} of (a)",
+        study / bare_run
+    );
+    println!("  (a') bare steps over the threshold run's {n_threshold} steps: {bare_threshold:.1}");
+    println!(
+        "  (c) the threshold run (λ = 0.27): {threshold:.1}, {:.3} of (a')",
+        threshold / bare_threshold
+    );
+    vec![
+        ("dem_run_paper/steps_alone".to_string(), bare_run),
+        ("dem_run_paper/run_study".to_string(), study),
+        (
+            "dem_run_paper/steps_alone_threshold".to_string(),
+            bare_threshold,
+        ),
+        ("dem_run_paper/threshold_run".to_string(), threshold),
+    ]
+}
+
+/// [`run_counts`], printed, and with `keep` appended to the history as a row each.
+fn runs(keep: bool, note: String) {
+    let history = read_history();
+    let (commit, date) = commit();
+    let mut rows = vec![];
+    for (name, n) in run_counts() {
+        let before = previous(&history, &name, true).and_then(|r| r.instructions);
+        println!("{name}: {n:.1} ({})", change(n, before));
+        rows.push(Row {
+            commit: commit.clone(),
+            date: date.clone(),
+            benchmark: name,
+            instructions: Some(n),
+            median_ns: None,
+            note: note.clone(),
+        });
+    }
+    if keep {
+        append(&rows);
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let note = args.get(1).cloned().unwrap_or_default();
     match args.first().map(String::as_str) {
         Some("record") => record(true, note),
         Some("counts") => record(false, note),
+        Some("runs") => runs(
+            args.get(1).is_some_and(|a| a == "record"),
+            args.get(2).cloned().unwrap_or_default(),
+        ),
         Some("table") => table(),
         Some("plot") => plot(),
         _ => {
-            eprintln!("usage: track record|counts|table|plot [note]");
+            eprintln!("usage: track record|counts|table|plot [note] | runs [record [note]]");
             std::process::exit(2);
         }
     }

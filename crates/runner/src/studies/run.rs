@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use entrain_contact::ContactLaw;
-use entrain_dem::Recorders;
+use entrain_dem::{Recorders, Stop};
 use serde::{Deserialize, Serialize};
 
 use super::{EnergyHistory, Output, StudySpec, positive, require};
@@ -117,6 +117,38 @@ impl StudySpec for RunSpec {
     }
 }
 
+impl RunSpec {
+    /// What this study's one trial is: its pulse, its stop conditions and its recorders, with
+    /// `scene`'s longest run after the pulse set to `duration_tff`. `run` uses it, and so does
+    /// the measurement of a run's cost per step (`examples/run_steps.rs`), so both run the same.
+    pub fn configure<L: ContactLaw>(
+        &self,
+        scene: &mut DemScene<L>,
+        ctx: &Context,
+    ) -> (Pulse, Vec<Stop>, Recorders) {
+        let u = &ctx.units;
+        scene.max_time = u.duration(self.duration_tff);
+        let pulse = Pulse {
+            shape: ctx.pulse,
+            force: u.force(self.f_over_w).max(0.0),
+            duration: u.duration(self.t_norm),
+        };
+        let every = u.duration(self.sample_tff);
+        let record = Recorders {
+            trajectory: Some(every),
+            bodies: vec![0],
+            energies: Some(every),
+            contacts: true,
+        };
+        let stops = if self.until_rest {
+            vec![scene.at_rest()]
+        } else {
+            vec![]
+        };
+        (pulse, stops, record)
+    }
+}
+
 struct WithDem<'a> {
     spec: &'a RunSpec,
     ctx: &'a Context,
@@ -130,24 +162,7 @@ impl SceneUser for WithDem<'_> {
         let (spec, ctx) = (self.spec, self.ctx);
         let t0 = Instant::now();
         let u = &ctx.units;
-        scene.max_time = u.duration(spec.duration_tff);
-        let pulse = Pulse {
-            shape: ctx.pulse,
-            force: u.force(spec.f_over_w).max(0.0),
-            duration: u.duration(spec.t_norm),
-        };
-        let every = u.duration(spec.sample_tff);
-        let record = Recorders {
-            trajectory: Some(every),
-            bodies: vec![0],
-            energies: Some(every),
-            contacts: true,
-        };
-        let stops = if spec.until_rest {
-            vec![scene.at_rest()]
-        } else {
-            vec![]
-        };
+        let (pulse, stops, record) = spec.configure(&mut scene, ctx);
         let (_, out) = scene.trial(&pulse, stops, record)?;
         let files =
             crate::records::write(self.sink.out(), &spec.name, &out, &scene, spec.vtk, ctx)?;
