@@ -48,9 +48,9 @@ struct BodyContacts<S> {
     /// Whether `touching` is up to date: it is from the first evaluation that records events
     /// until recording stops.
     synced: bool,
-    /// The candidates open at the last evaluation that recorded events, one bit each, and the
-    /// list they refer to (`listed` counts the rebuilds of `near`; `masked` is its value then).
-    open_mask: u64,
+    /// How many candidates were open at the last evaluation that recorded events, and the list
+    /// they refer to (`listed` counts the rebuilds of `near`; `masked` is its value then).
+    open_count: usize,
     listed: u64,
     masked: u64,
     /// How many of the keys in `touching` are walls (its tail).
@@ -317,11 +317,11 @@ fn body_against_bed<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     let coefficients = scene
         .law
         .coefficients(PairMasses::against_fixed(a.inv_mass));
-    fixed_spheres::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
+    let open = fixed_spheres::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
     walls::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
     *load = acc;
     if scene.events {
-        note_events(c);
+        note_events(c, open);
     }
     Ok(())
 }
@@ -336,7 +336,10 @@ fn too_deep(scene: &Scene<'_, impl ContactLaw>, i: usize) -> DemError {
     }
 }
 
-/// The candidates of [`body_against_bed`].
+/// The candidates of [`body_against_bed`]. Returns how many are open now and whether any of
+/// them opened: what [`note_events`] needs to know that nothing changed without a look at every
+/// candidate (a count per touching candidate and a flag set where a contact opens cost the
+/// step nothing measurable; the look cost a run that records events ~80 instructions a step).
 #[inline(always)]
 fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     scene: &Scene<'_, L>,
@@ -345,13 +348,14 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     coefficients: &L::Coefficients,
     c: &mut BodyContacts<L::State>,
     acc: &mut Load,
-) -> Result<(), DemError> {
+) -> Result<(usize, bool), DemError> {
     // Two passes per chunk of candidates: first every touch (a square root and a division
     // each, whose latencies then overlap), then the laws. In one pass each contact waits on its
     // own square root before the next can start: 8 % slower (`examples/pocket_steps.rs`).
     // Too deep past 10 % of the smaller radius: δ > 0.1 min(r_a, r_n) is δ > 0.1 r_a or
     // δ > 0.1 r_n (scaling by 0.1 keeps the order, and a NaN radius drops out of both forms).
     let deep_a = 0.1 * a.radius;
+    let (mut open, mut opened) = (0, false);
     for chunk in c.near.chunks_mut(CHUNK) {
         let mut touch = [Touch::default(); CHUNK];
         let mut touching = [false; CHUNK];
@@ -377,9 +381,11 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
                 continue;
             }
             let kin = Kinematics::sphere_fixed_at(a, n.radius, &touch[k]);
+            open += 1;
             if !n.open {
                 n.state = L::State::default();
                 n.open = true;
+                opened = true;
             }
             let out = scene
                 .law
@@ -390,7 +396,7 @@ fn fixed_spheres<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
             }
         }
     }
-    Ok(())
+    Ok((open, opened))
 }
 
 /// The walls of [`body_against_bed`].
@@ -445,18 +451,14 @@ fn walls<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
 }
 
 /// The events of one evaluation: the keys touching now against those touching before, both
-/// sorted. `now` holds the walls touching now. When the candidates open now are those of the
-/// last evaluation (the same bits over the same list) and so are the walls, there is nothing to
-/// note, and nothing to sort.
+/// sorted. `now` holds the walls touching now; `(open, opened)` is what [`fixed_spheres`] says
+/// of the candidates. When the candidates open now are those of the last evaluation and so are
+/// the walls, there is nothing to note, and nothing to sort: over the same list, with none
+/// opened, those open now are among those open before, so as many means the same ones.
 #[inline(always)]
-fn note_events<S: Copy + Default>(c: &mut BodyContacts<S>) {
-    // Which candidates are open, one bit each (a list longer than 64 never takes the shortcut).
-    let mut open = 0u64;
-    for (k, n) in c.near.iter().enumerate() {
-        open |= u64::from(n.open) << (k & 63);
-    }
-    let same = c.near.len() <= 64 && open == c.open_mask && c.listed == c.masked;
-    c.open_mask = open;
+fn note_events<S: Copy + Default>(c: &mut BodyContacts<S>, (open, opened): (usize, bool)) {
+    let same = !opened && open == c.open_count && c.listed == c.masked;
+    c.open_count = open;
     c.masked = c.listed;
     if same && c.synced && c.now.len() == c.touching_walls {
         // The walls touching before are the tail of the sorted keys; `now` has them in wall

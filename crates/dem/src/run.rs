@@ -89,8 +89,16 @@ struct Follow<'a> {
     midpoints: Vec<f64>,
     /// Whether the largest angle is needed ([`Stop::FallingBack`] is asked).
     track_max: bool,
-    theta_max: f64,
+    /// The largest pivot angle so far, kept without an angle per step.
+    peak: Peak,
     fall_margin: f64,
+    /// The crest test's side as one dot product with the centre's offset from the axis, and
+    /// the scale of its rounding ([`Follow::clear_of_crest`]); `None` when the crest angle is
+    /// outside (0, π), where the test always takes the exact form.
+    crest_side: Option<(glam::DVec3, f64)>,
+    /// Whether any stop is judged here (a goal, [`Stop::OutOfEnergy`], [`Stop::FallingBack`]):
+    /// a run that only waits for rest skips the loop over its stops.
+    judged: bool,
     energy_margin: f64,
     /// [`energy_targets`].
     targets: (f64, f64),
@@ -126,6 +134,160 @@ impl Follow<'_> {
         } else {
             y.atan2(x) >= crest
         }
+    }
+
+    /// Whether a centre at `p` is clearly short of the crest, so that [`Follow::past_crest`]
+    /// would say no, from one dot product instead of the plane coordinates: their side
+    /// y cos θ_c − x sin θ_c is (p − axis point) · n with n = cos θ_c up + sin θ_c downstream
+    /// less its part along the axis, exactly in real arithmetic for any frame. Below −1e-8
+    /// |p − axis point|₁ times the frame's scale it is below −slack by far more than the
+    /// rounding of either form, and with the crest in (0, π) a point below the axis is short
+    /// of it too (its angle is in [−π, 0], or π only where the side is positive).
+    #[inline]
+    fn clear_of_crest(&self, p: glam::DVec3) -> bool {
+        self.crest_side.is_some_and(|(n, scale)| {
+            let v = p - self.watch.axis_point;
+            v.dot(n) < -scale * (v.x.abs() + v.y.abs() + v.z.abs())
+        })
+    }
+}
+
+/// [`Follow::crest_side`] of a watch.
+fn crest_side(w: &Watch) -> Option<(glam::DVec3, f64)> {
+    let crest = w.theta_crest;
+    if !(crest > 0.0 && crest < std::f64::consts::PI) {
+        return None;
+    }
+    let n = crest.cos() * w.up + crest.sin() * w.downstream;
+    let n = n - w.axis.dot(n) * w.axis;
+    let l1 = |v: glam::DVec3| v.abs().element_sum();
+    // The plane coordinates' magnitudes over |p − axis point|₁, bounded by the frame's norms;
+    // 1e-8 of it is ten times the crest test's slack of 1e-9 (|x| + |y|).
+    let scale = 1e-8 * (l1(w.up) + l1(w.downstream)) * (1.0 + l1(w.axis).powi(2));
+    (scale.is_finite() && n.is_finite()).then_some((n, scale))
+}
+
+/// How far apart, as a fraction of the product of the two points' distances from the axis, a
+/// cross product decides which of two pivot angles is the larger without either angle:
+/// 1e-9 rad, as [`CREST_SLACK`].
+const ANGLE_SLACK: f64 = 1e-9;
+
+/// Which of the pivot angles θ1 = atan2(y1, x1) and θ2 = atan2(y2, x2) is the larger where a
+/// cross product decides it: both points above the axis (both angles in (0, π), so their
+/// difference is in (−π, π) and x1 y2 − y1 x2 = r1 r2 sin(θ2 − θ1) has its sign) and the
+/// difference clear of the slack, beyond the rounding of the product (~1e-16) and of either
+/// angle (1 ulp): then atan2 orders them the same way, strictly. `None` otherwise.
+#[inline]
+fn angle_order((x1, y1): (f64, f64), (x2, y2): (f64, f64)) -> Option<std::cmp::Ordering> {
+    if !(y1 > 0.0 && y2 > 0.0) {
+        return None;
+    }
+    let cross = x1 * y2 - y1 * x2;
+    let slack = ANGLE_SLACK * (x1.abs() + y1.abs()) * (x2.abs() + y2.abs());
+    if cross > slack {
+        Some(std::cmp::Ordering::Greater)
+    } else if cross < -slack {
+        Some(std::cmp::Ordering::Less)
+    } else {
+        None
+    }
+}
+
+/// The largest pivot angle of a run, θ_max = max atan2(y, x) over the steps noted, kept without
+/// computing an angle at every step: [`Stop::FallingBack`] only compares the angle now with
+/// θ_max − margin, and an atan2 per step cost a threshold run more than the rest of its checks.
+///
+/// The point with the largest angle so far (`best`) is replaced by a point the cross product
+/// puts clearly above it ([`angle_order`]); a point clearly below it cannot raise θ_max; a point
+/// too close to call has its angle computed and folded into `ties`. So θ_max is exactly
+/// max(ties, atan2(best)), whose atan2 is computed when first needed.
+#[derive(Debug, Clone, Copy)]
+struct Peak {
+    best: Option<(f64, f64)>,
+    /// x² + y² of `best`.
+    best_r2: f64,
+    /// atan2 of `best`, once computed.
+    best_theta: Option<f64>,
+    ties: f64,
+}
+
+impl Default for Peak {
+    fn default() -> Self {
+        Self {
+            best: None,
+            best_r2: 0.0,
+            best_theta: None,
+            ties: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Peak {
+    /// Notes the point (x, y); returns whether it is the new `best` (its angle then within the
+    /// slack of θ_max, so it cannot be falling back), and its angle when that was computed.
+    #[inline]
+    fn note(&mut self, x: f64, y: f64) -> (bool, Option<f64>) {
+        let order = match self.best {
+            None => Some(std::cmp::Ordering::Greater),
+            Some(b) => angle_order(b, (x, y)),
+        };
+        match order {
+            Some(std::cmp::Ordering::Greater) => {
+                self.best = Some((x, y));
+                self.best_r2 = x * x + y * y;
+                self.best_theta = None;
+                (true, None)
+            }
+            Some(_) => (false, None),
+            None => {
+                let theta = y.atan2(x);
+                self.ties = self.ties.max(theta);
+                (false, Some(theta))
+            }
+        }
+    }
+
+    /// θ_max (exact): the largest atan2 of the points noted (−∞ before any).
+    fn theta_max(&mut self) -> f64 {
+        let Some((x, y)) = self.best else {
+            return self.ties;
+        };
+        let best = *self.best_theta.get_or_insert_with(|| y.atan2(x));
+        self.ties.max(best)
+    }
+
+    /// Whether the angle of the point last noted, (x, y), is below θ_max − `margin`, as
+    /// `atan2(y, x) < θ_max − margin` decides it; `(best, theta)` is what [`Peak::note`] said of
+    /// it. Clear of it — the point the new best, or within 0.42 `margin` of `best` by the cross
+    /// product, above the axis, less than a right angle apart — the answer is no without an
+    /// angle: θ_max exceeds best's angle by at most 2e-9 (the ties' slack) and a few roundings,
+    /// far below the rest of a margin of 1e-8 or more. Otherwise the angles decide.
+    #[inline]
+    fn below(
+        &mut self,
+        (x, y): (f64, f64),
+        (best, theta): (bool, Option<f64>),
+        margin: f64,
+    ) -> bool {
+        let clear = (1e-8..=1.0).contains(&margin);
+        if best && clear {
+            return false;
+        }
+        if let Some((bx, by)) = self.best
+            && clear
+            && by > 0.0
+            && y > 0.0
+            && bx * x + by * y > 0.0
+        {
+            let cross = bx * y - by * x;
+            // |sin(θ − θ_best)| ≤ 0.4 margin ⇒ |θ − θ_best| ≤ 0.42 margin here (≤ a right angle).
+            let bound = 0.4 * margin;
+            if cross >= 0.0 || cross * cross <= bound * bound * self.best_r2 * (x * x + y * y) {
+                return false;
+            }
+        }
+        let theta = theta.unwrap_or_else(|| y.atan2(x));
+        theta < self.theta_max() - margin
     }
 }
 
@@ -255,8 +417,13 @@ impl<L: ContactLaw> Engine<L> {
             crest: (w.theta_crest.cos(), w.theta_crest.sin()),
             midpoints: w.midpoints(),
             track_max: control.stops.contains(&Stop::FallingBack),
-            theta_max: f64::NEG_INFINITY,
+            peak: Peak::default(),
             fall_margin,
+            crest_side: crest_side(w),
+            judged: control
+                .stops
+                .iter()
+                .any(|s| !matches!(s, Stop::AtRest { .. })),
             energy_margin,
             targets: energy_targets(&control.stops),
             left_distance,
@@ -339,6 +506,32 @@ impl<L: ContactLaw> Engine<L> {
         }
     }
 
+    /// For [`Stop::OutOfEnergy`]: λ plus the watched grain's kinetic and stored energy over the
+    /// climb energy when that is below the goal's λ less the margin (the most λ it can still
+    /// reach), `None` while the goal is within reach. Out of line: inlined, the loads it needs
+    /// were made at every step of every run, forcing or not (~50 instructions a step).
+    #[inline(never)]
+    fn energy_left(&self, f: &Follow<'_>, lambda: f64, crossed: bool) -> Option<f64> {
+        let w = f.watch;
+        let target = if crossed { f.targets.1 } else { f.targets.0 };
+        if !target.is_finite() {
+            return None;
+        }
+        let bound = target - f.energy_margin;
+        // The kinetic energy alone first: the energy stored in contacts is never negative, and
+        // adding it, dividing by the climb and adding λ all keep the order in floating point,
+        // so when λ plus the kinetic part reaches the bound the whole reserve does too, and the
+        // contacts need not be visited.
+        let m = self.mechanics();
+        if lambda + m.body_kinetic(w.body) / w.climb_energy < bound {
+            let reserve = m.body_energy(w.body) / w.climb_energy;
+            if lambda + reserve < bound {
+                return Some(lambda + reserve);
+            }
+        }
+        None
+    }
+
     /// Follows the watched grain one step; returns a stop reason when one holds.
     #[inline]
     fn watch_step(
@@ -349,17 +542,17 @@ impl<L: ContactLaw> Engine<L> {
     ) -> Option<StopReason> {
         let w = f.watch;
         let p = self.bodies.position[w.body];
-        // The pivot angle's plane coordinates, as `Watch::theta` takes them; the angle itself
-        // (an atan2) only while something needs it.
-        let (x, y) = w.plane(p);
         let before_crest = out.crest_time.is_none();
-        let theta = if before_crest && f.track_max {
-            let theta = y.atan2(x);
-            f.theta_max = f.theta_max.max(theta);
-            Some(theta)
-        } else {
-            None
-        };
+        // The pivot angle's plane coordinates, as `Watch::theta` takes them, only while
+        // something needs them: the largest angle for `FallingBack` (kept without the angle
+        // itself, `Peak`), and the crest test once one dot product no longer clears it.
+        let mut plane = None;
+        let mut peak_now = (false, None);
+        if before_crest && f.track_max {
+            let (x, y) = w.plane(p);
+            plane = Some((x, y));
+            peak_now = f.peak.note(x, y);
+        }
         let lambda = w.lambda(p, f.mass, self.gravity);
         if lambda > out.lambda_max {
             out.lambda_max = lambda;
@@ -371,8 +564,11 @@ impl<L: ContactLaw> Engine<L> {
                 * (f.mass * v.length_squared() + f.inertia * spin.length_squared())
                 / w.climb_energy;
         }
-        if before_crest && f.past_crest(x, y, theta) {
-            out.crest_time = Some(self.time - f.start);
+        if before_crest && (plane.is_some() || !f.clear_of_crest(p)) {
+            let (x, y) = *plane.get_or_insert_with(|| w.plane(p));
+            if f.past_crest(x, y, peak_now.1) {
+                out.crest_time = Some(self.time - f.start);
+            }
         }
         let s = (p - w.rest).dot(w.flow);
         out.max_displacement = out.max_displacement.max(s);
@@ -387,37 +583,27 @@ impl<L: ContactLaw> Engine<L> {
         {
             out.left_pocket_time = Some(self.time - f.start);
         }
+        if !f.judged {
+            return None;
+        }
+        let after_forcing = self.time > f.forcing_end;
         for stop in stops {
             match *stop {
                 Stop::Reached(goal) if out.reached(goal) => return Some(StopReason::Reached(goal)),
                 Stop::OutOfEnergy
-                    if self.time > f.forcing_end && (out.crest_time.is_none() || w.level_chain) =>
+                    if after_forcing && (out.crest_time.is_none() || w.level_chain) =>
                 {
-                    let target = if out.crest_time.is_some() {
-                        f.targets.1
-                    } else {
-                        f.targets.0
-                    };
-                    if target.is_finite() {
-                        let bound = target - f.energy_margin;
-                        // The kinetic energy alone first: the energy stored in contacts is never
-                        // negative, and adding it, dividing by the climb and adding λ all keep the
-                        // order in floating point, so when λ plus the kinetic part reaches the
-                        // bound the whole reserve does too, and the contacts need not be visited.
-                        let m = self.mechanics();
-                        if lambda + m.body_kinetic(w.body) / w.climb_energy < bound {
-                            let reserve = m.body_energy(w.body) / w.climb_energy;
-                            if lambda + reserve < bound {
-                                out.energy_left = Some(lambda + reserve);
-                                return Some(StopReason::OutOfEnergy);
-                            }
-                        }
+                    if let Some(left) = self.energy_left(f, lambda, out.crest_time.is_some()) {
+                        out.energy_left = Some(left);
+                        return Some(StopReason::OutOfEnergy);
                     }
                 }
+                // Tracked this step, so `plane` is set.
                 Stop::FallingBack
-                    if self.time > f.forcing_end
+                    if after_forcing
                         && out.crest_time.is_none()
-                        && theta.is_some_and(|t| t < f.theta_max - f.fall_margin) =>
+                        && f.track_max
+                        && plane.is_some_and(|xy| f.peak.below(xy, peak_now, f.fall_margin)) =>
                 {
                     return Some(StopReason::FallingBack);
                 }
@@ -469,8 +655,10 @@ mod tests {
                 crest: (crest.cos(), crest.sin()),
                 midpoints: vec![],
                 track_max: false,
-                theta_max: f64::NEG_INFINITY,
+                peak: Peak::default(),
                 fall_margin: 0.0,
+                crest_side: crest_side(&w),
+                judged: false,
                 energy_margin: 0.0,
                 targets: (f64::INFINITY, f64::INFINITY),
                 left_distance: None,
@@ -504,6 +692,121 @@ mod tests {
                 2.0 * l,
             ] {
                 assert_eq!(below(v, limit), v.length() < limit, "{v} {limit}");
+            }
+        }
+    }
+
+    /// The crest test's one-dot-product shortcut never clears a centre that the exact test puts
+    /// at or past the crest: random frames (axis, downstream and up neither unit nor
+    /// orthogonal), centres anywhere and within ~1e-12 rad of the crest, crests across (0, π).
+    #[test]
+    fn clear_of_the_crest_only_where_the_angle_says_so() {
+        let mut rng = SplitMix64(11);
+        let mut u = move || rng.uniform() * 2.0 - 1.0;
+        let mut cleared = 0;
+        for frame in 0..200 {
+            let mut v3 = || DVec3::new(u(), u(), u());
+            let (axis, d, up, axis_point) = if frame % 2 == 0 {
+                (DVec3::Y, DVec3::X, DVec3::Z, 0.01 * v3())
+            } else {
+                (
+                    DVec3::Y + 1e-3 * v3(),
+                    DVec3::X + 1e-2 * v3(),
+                    DVec3::Z + 1e-2 * v3(),
+                    0.01 * v3(),
+                )
+            };
+            let crest = 0.05 + 3.0 * u().abs();
+            let w = Watch {
+                body: 0,
+                rest: DVec3::ZERO,
+                axis_point,
+                axis,
+                downstream: d,
+                up,
+                theta_crest: crest,
+                climb_energy: 1.0,
+                flow: DVec3::X,
+                chain: vec![],
+                fall_margin: 1e-6,
+                pivot_radius: 1.0,
+                level_chain: false,
+            };
+            let f = Follow {
+                watch: &w,
+                mass: 1.0,
+                inertia: 1.0,
+                crest: (crest.cos(), crest.sin()),
+                midpoints: vec![],
+                track_max: false,
+                peak: Peak::default(),
+                fall_margin: 0.0,
+                crest_side: crest_side(&w),
+                judged: false,
+                energy_margin: 0.0,
+                targets: (f64::INFINITY, f64::INFINITY),
+                left_distance: None,
+                start: 0.0,
+                forcing_end: 0.0,
+            };
+            for k in 0..2_000 {
+                let p = if k % 2 == 0 {
+                    axis_point + 0.004 * DVec3::new(u(), u(), u())
+                } else {
+                    // Near the crest half-plane: the angle within ~1e-12 rad of it.
+                    let t = crest + 1e-12 * u();
+                    let r = 0.004 * (0.5 + u().abs());
+                    axis_point + r * (-t.cos() * d + t.sin() * up) + 0.001 * u() * axis
+                };
+                let (x, y) = w.plane(p);
+                if f.clear_of_crest(p) {
+                    cleared += 1;
+                    assert!(!f.past_crest(x, y, None), "{p} {crest}");
+                }
+            }
+        }
+        assert!(
+            cleared > 100_000,
+            "the shortcut clears most points: {cleared}"
+        );
+    }
+
+    /// θ_max kept by `Peak` decides `FallingBack` as the angle of every step does: random walks
+    /// of the pivot angle (steps from 1e-13 to 1e-2 rad, so ties and clear steps both occur,
+    /// some below the axis), margins from 0 to 1e-2, against `atan2(y, x) < max atan2 − margin`.
+    #[test]
+    fn the_peak_decides_falling_back_as_the_angles_do() {
+        let mut rng = SplitMix64(5);
+        let mut u = move || rng.uniform();
+        for walk in 0..400 {
+            let margin = [0.0, 1e-9, 1e-8, 1e-6, 1e-4, 1e-2][walk % 6];
+            let mut theta = 0.2 + 2.5 * u();
+            if walk % 10 == 0 {
+                theta -= 2.0;
+            }
+            let mut peak = Peak::default();
+            let mut exact = f64::NEG_INFINITY;
+            let mut shortcuts = 0;
+            for _ in 0..3_000 {
+                let size = 10f64.powf(-13.0 + 11.0 * u());
+                theta += size * (u() - 0.45);
+                let r = 0.004 * (1.0 + 0.01 * u());
+                let (x, y) = (r * theta.cos(), r * theta.sin());
+                let now = peak.note(x, y);
+                if now.1.is_none() {
+                    shortcuts += 1;
+                }
+                let t = y.atan2(x);
+                exact = exact.max(t);
+                assert_eq!(
+                    peak.below((x, y), now, margin),
+                    t < exact - margin,
+                    "{x} {y} {margin}"
+                );
+            }
+            assert_eq!(peak.theta_max(), exact);
+            if walk % 10 != 0 {
+                assert!(shortcuts > 2_500, "few angles computed: {shortcuts}");
             }
         }
     }
