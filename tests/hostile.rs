@@ -36,7 +36,7 @@ fn temp(name: &str) -> PathBuf {
 /// for minutes or abort), with exit code 2 and the field it is about.
 #[test]
 fn absurd_values_are_refused_at_once_with_their_field() {
-    let cases: [(&str, &str); 12] = [
+    let cases: [(&str, &str); 13] = [
         ("studies[0].f_over_w=[1e306]", "studies[0].f_over_w"),
         ("control.max_time_tff=1e12", "studies[0]"),
         ("studies[1].duration_tff=1e308", "studies[1]"),
@@ -49,6 +49,8 @@ fn absurd_values_are_refused_at_once_with_their_field() {
         ("studies[0].levels=[Lambda(1e-320)]", "studies[0].levels"),
         ("studies[1].sample_tff=1e-7", "studies[1]"),
         ("studies[0].t_norm=[1e308]", "studies[0]"),
+        // The stability limit assumes one contact per missing neighbour: 2³² of them took 9 s.
+        ("control.coordination=4294967296", "coordination"),
     ];
     for (set, field) in cases {
         let start = Instant::now();

@@ -377,11 +377,19 @@ impl Engine {
             }
             c.push(p);
         }
+        if !(1..=entrain_runner::scenario::MAX_COORDINATION).contains(&coordination) {
+            return Err(errors::parameter(
+                py,
+                "coordination",
+                None,
+                &format!("{coordination}: must be in [1, 1000]"),
+            ));
+        }
         let build = Build {
             bed: FixedSpheres::new(c, radii),
             gravity: finite3(py, "gravity", gravity)?,
             step: step_policy(py, dt, safety)?,
-            coordination: coordination.max(1),
+            coordination,
         };
         let scene = law.spec.build(build).map_err(|e| errors::contact(py, e))?;
         Ok(Self { scene })

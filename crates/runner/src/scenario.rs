@@ -244,6 +244,9 @@ pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, RunnerEr
 /// What a scenario's and a study's name may be: they name files and folders.
 const NAME_RULE: &str = "a name is 1 to 100 letters, digits, '_', '-' or '.', not starting with '.' (it names files and folders)";
 
+/// The largest `control.coordination` a scenario may ask.
+pub const MAX_COORDINATION: usize = 1000;
+
 /// Whether `name` is a plain file name: no separator, no `..`, nothing a shell or a file
 /// system treats specially.
 pub fn plain_name(name: &str) -> bool {
@@ -291,7 +294,14 @@ fn common(s: &Scenario, file: &Path, text: &str) -> Result<(), RunnerError> {
     if let TimeStep::Fixed(dt) | TimeStep::Unchecked(dt) = c.step {
         check(pos(dt), "step", "the step must be finite and > 0 s")?;
     }
-    check(c.coordination >= 1, "coordination", "must be ≥ 1")?;
+    // The stability limit adds one assumed contact per missing neighbour, so the bound keeps a
+    // check from looping 2³² times as well as stating the physics: 12 equal spheres touch one at
+    // most; more only for a large grain among small ones.
+    check(
+        (1..=MAX_COORDINATION).contains(&c.coordination),
+        "coordination",
+        "must be in [1, 1000] (12 equal neighbours at most; more only for a large grain among small ones)",
+    )?;
     check(
         c.settle_s.is_finite() && c.settle_s >= 0.0,
         "settle_s",
