@@ -144,6 +144,29 @@ impl GrainSizes {
         }
     }
 
+    /// The median diameter (m) as the distribution is written: `Equal`'s diameter, `Uniform`'s
+    /// midpoint, `Normal`'s mean, `LogNormal`'s median (before truncation), and a `Sieve`'s
+    /// D50 — where the curve passes half the mass, interpolated linearly in ln d as its
+    /// segments are spread.
+    pub fn median(&self) -> f64 {
+        match self {
+            GrainSizes::Equal { diameter } => *diameter,
+            GrainSizes::Uniform { min, max } => 0.5 * (min + max),
+            GrainSizes::Normal { mean, .. } => *mean,
+            GrainSizes::LogNormal { median, .. } => *median,
+            GrainSizes::Sieve { curve } => {
+                for w in curve.windows(2) {
+                    let ((d0, p0), (d1, p1)) = (w[0], w[1]);
+                    if p1 >= 0.5 && p1 > p0 {
+                        let u = ((0.5 - p0) / (p1 - p0)).clamp(0.0, 1.0);
+                        return (d0.ln() + u * (d1 / d0).ln()).exp();
+                    }
+                }
+                curve.last().map_or(0.0, |p| p.0)
+            }
+        }
+    }
+
     /// Checks the fields; `field` is the path of the distribution (`pieces[0].kind.Poured.diameter`).
     pub fn validate(&self, field: &str) -> Result<()> {
         let f = |name: &str| format!("{field}.{name}");
@@ -432,6 +455,37 @@ mod tests {
             );
         }
         assert!(d.iter().all(|&x| (0.002..=0.016).contains(&x)));
+    }
+
+    /// A sieve's D50: on the curve above, half the mass passes between 4 and 8 mm at 0.4 of the
+    /// way in ln d (fractions 0.3 → 0.8), i.e. 4 · 2^0.4 mm — and the drawn grains' mass median
+    /// is there too (4 × 10⁵ draws: the mass CDF's noise ~0.003 moves the D50 by ~1e-2 mm, so
+    /// 0.5 % is a few times the noise and far below the 4-to-8 mm segment a wrong one would miss).
+    #[test]
+    fn a_sieve_median_is_its_d50() {
+        let sizes = GrainSizes::Sieve {
+            curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
+        };
+        let d50 = 0.004 * 2f64.powf(0.4);
+        assert!((sizes.median() / d50 - 1.0).abs() < 1e-12);
+        let mut d = draw(&sizes, 400_000);
+        d.sort_by(f64::total_cmp);
+        let total: f64 = d.iter().map(|x| x.powi(3)).sum();
+        let mut acc = 0.0;
+        let mass_median = d
+            .iter()
+            .find(|x| {
+                acc += x.powi(3);
+                acc >= 0.5 * total
+            })
+            .copied()
+            .unwrap();
+        assert!(
+            (mass_median / d50 - 1.0).abs() < 5e-3,
+            "{mass_median} vs {d50}"
+        );
+        let eq = GrainSizes::Equal { diameter: 0.003 };
+        assert_eq!(eq.median(), 0.003);
     }
 
     /// A log-normal's median is its `median`; a normal's mean its `mean`; every draw in range.

@@ -62,3 +62,66 @@ fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
     assert!(summary.contains("\"poured\""), "{summary}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Sorting a poured bed: the Distribution study re-pours `beds/poured.ron` (200 equal 8 mm
+/// grains) with its sizes log-normal about their median at σ = 0.2 (truncated at e^{±0.6}), and
+/// at σ = 0 as written. The surface the grain sees (the spheres supporting a pocket, ~70 here)
+/// has σ of ln d near 0 for σ = 0 — the freeze's shrink of ≤ 1.2 % of a radius is all the spread
+/// there is — and near 0.2·0.986 (the ±3σ truncation) for σ = 0.2. Tolerance: 0.01 for the first
+/// (the shrink's bound); [0.14, 0.26] for the second, ±30 %: ~70 spheres estimate a standard
+/// deviation to ±8.5 %, and a pour may sort its surface by size (large grains left on top), which
+/// this bound allows but a sorting not applied (0) or applied twice would not pass.
+#[test]
+fn a_poured_bed_takes_the_sorting_asked_for() {
+    let dir = std::env::temp_dir().join(format!("entrain-runner-pour-sort-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = root().join("scenarios");
+    let file = dir.join("sort.ron");
+    std::fs::write(
+        &file,
+        format!(
+            r#"(
+    name: "pour-sort",
+    law: Path("{0}/contacts/table1.ron"),
+    bed: Path("{0}/beds/paper.ron"),
+    control: (step: Auto(safety: 0.8)),
+    outputs: (plots: false),
+    studies: [Distribution((
+        name: "s",
+        bed: Path("{0}/beds/poured.ron"),
+        sortings: Some([0.0, 0.2]),
+        f_over_w: [2.0],
+    ))],
+)"#,
+            root.display()
+        ),
+    )
+    .unwrap();
+    let loaded = load(&file).unwrap();
+    let out = dir.join("out");
+    run(
+        &loaded,
+        &RunOptions {
+            out: Some(out.clone()),
+            force: true,
+            quiet: true,
+            threads: 2,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    let summary = std::fs::read_to_string(out.join("distribution/s_summary.csv")).unwrap();
+    let surface = |sorting: &str| -> f64 {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("{sorting},1e0,surface_sigma_ln_d,")))
+            .unwrap_or_else(|| panic!("{summary}"));
+        line.split(',').nth(7).unwrap().parse().unwrap()
+    };
+    let (s0, s2) = (surface("0e0"), surface("2e-1"));
+    eprintln!("surface σ: {s0} at 0, {s2} at 0.2");
+    assert!(s0 < 0.01, "{s0}");
+    assert!((0.14..=0.26).contains(&s2), "{s2}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -18,7 +18,7 @@ use crate::units::impulse_norm;
 
 /// Bins of the histograms.
 const BINS: usize = 30;
-/// Most curves in one figure: beyond, the figure keeps the first ones (ratios, then levels,
+/// Most curves in one figure: beyond, the figure keeps the first ones (sortings, ratios, then levels,
 /// then forces) so that it stays readable.
 const MAX_CURVES: usize = 12;
 
@@ -43,14 +43,13 @@ pub fn write(
         Ok(())
     };
     let theta: Vec<(String, Vec<f64>)> = spec
-        .grain_ratios
-        .iter()
-        .enumerate()
-        .map(|(r, ratio)| {
+        .classes()
+        .into_iter()
+        .map(|(so, r)| {
             (
-                format!("d/d_bed = {ratio}"),
+                spec.class_label(so, r),
                 ev.rows()
-                    .filter(|p| p.ratio == r)
+                    .filter(|p| p.sorting == so && p.ratio == r)
                     .map(|p| p.theta0.to_degrees())
                     .collect(),
             )
@@ -84,16 +83,19 @@ pub fn write(
         "theta0_cdf",
     )?;
     let mut impulses = vec![];
-    for (r, ratio) in spec.grain_ratios.iter().enumerate() {
+    for (so, r) in spec.classes() {
         for (l, level) in spec.levels.iter().enumerate() {
             for (f, &fw) in spec.f_over_w.iter().enumerate() {
                 let v: Vec<f64> = spec
-                    .durations(ev, r, l, f)
+                    .durations(ev, (so, r), l, f)
                     .into_iter()
                     .filter(|t| t.is_finite())
                     .map(|t| impulse_norm(ev.shape, fw, t))
                     .collect();
-                impulses.push((format!("d/d_bed {ratio}, {}, F/W {fw}", level.label()), v));
+                impulses.push((
+                    format!("{}, {}, F/W {fw}", spec.class_label(so, r), level.label()),
+                    v,
+                ));
             }
         }
     }
@@ -218,7 +220,7 @@ fn cdf(title: &str, x: Axis, samples: &[(String, Vec<f64>)]) -> Figure {
     fig
 }
 
-/// The critical curve's band over the pockets: for each ratio and level, the median and the
+/// The critical curve's band over the pockets: for each sorting, ratio and level, the median and the
 /// 10 and 90 % quantiles of the critical duration at each force, in Fig. 9's axes (T/t_ff, F/W)
 /// or Fig. 10's (T/t_ff, I/(W t_ff)); and the scenario pocket's exact curve for reference.
 fn band(spec: &DistributionSpec, ctx: &Context, ev: &Evaluated, impulse: bool) -> Figure {
@@ -238,7 +240,7 @@ fn band(spec: &DistributionSpec, ctx: &Context, ev: &Evaluated, impulse: bool) -
     .with_legend(LegendPosition::Outside)
     .with_size(1300, 750);
     let mut colour = 0;
-    for (r, ratio) in spec.grain_ratios.iter().enumerate() {
+    for (so, r) in spec.classes() {
         for (l, level) in spec.levels.iter().enumerate() {
             if colour >= MAX_CURVES {
                 break;
@@ -246,7 +248,7 @@ fn band(spec: &DistributionSpec, ctx: &Context, ev: &Evaluated, impulse: bool) -
             let mut q = [vec![], vec![], vec![]];
             let mut fs = vec![];
             for (f, &fw) in spec.f_over_w.iter().enumerate() {
-                let s = Stats::of(&spec.durations(ev, r, l, f));
+                let s = Stats::of(&spec.durations(ev, (so, r), l, f));
                 q[0].push(s.q[0]);
                 q[1].push(s.q[2]);
                 q[2].push(s.q[4]);
@@ -266,7 +268,7 @@ fn band(spec: &DistributionSpec, ctx: &Context, ev: &Evaluated, impulse: bool) -
                     })
                     .collect()
             };
-            let label = format!("d/d_bed {ratio}, {}", level.label());
+            let label = format!("{}, {}", spec.class_label(so, r), level.label());
             fig.push(
                 Series::line_points(format!("{label}: median"), q[1].clone(), to_y(&q[1]))
                     .with_colour(colour)

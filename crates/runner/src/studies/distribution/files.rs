@@ -1,6 +1,7 @@
 //! The Distribution study's files, in `<out>/distribution/`: `<name>_pockets.csv` (one row per
 //! pocket, flow and level × force), `<name>_rejected.csv` (what was not studied, by reason) and
-//! `<name>_summary.csv` (statistics per grain ratio, and per level and force). Columns are in
+//! `<name>_summary.csv` (statistics per sorting and grain ratio, and per level and force). The
+//! `sorting` column is empty for a study without sortings (the bed as written). Columns are in
 //! `docs/beds.md`.
 
 use std::fmt::Write as _;
@@ -12,12 +13,12 @@ use crate::RunnerError;
 use crate::results::write_atomic;
 
 /// Columns of the pockets file.
-pub const POCKET_COLUMNS: &str = "seed,grain_ratio,grain_diameter_m,flow,pocket,support_1,support_2,support_3,rest_x_m,rest_y_m,rest_z_m,downstream,pivot_pair,theta0_deg,r_over_d,m_mod_over_m,static_f_over_w,level,target_lambda,f_over_w,t_norm,i_norm";
+pub const POCKET_COLUMNS: &str = "seed,sorting,grain_ratio,grain_diameter_m,flow,pocket,support_1,support_2,support_3,rest_x_m,rest_y_m,rest_z_m,downstream,pivot_pair,theta0_deg,r_over_d,m_mod_over_m,static_f_over_w,level,target_lambda,f_over_w,t_norm,i_norm";
 /// Columns of the rejections file.
-pub const REJECTED_COLUMNS: &str = "seed,grain_ratio,stage,reason,count,example";
+pub const REJECTED_COLUMNS: &str = "seed,sorting,grain_ratio,stage,reason,count,example";
 /// Columns of the summary file.
 pub const SUMMARY_COLUMNS: &str =
-    "grain_ratio,quantity,level,f_over_w,n,infinite,mean,std,q10,q25,q50,q75,q90";
+    "sorting,grain_ratio,quantity,level,f_over_w,n,infinite,mean,std,q10,q25,q50,q75,q90";
 
 /// A number in the files: shortest round-trip form; `inf` for +∞.
 fn num(x: f64) -> String {
@@ -42,6 +43,11 @@ fn text(s: &str) -> String {
 /// The path of one of the study's files.
 pub fn path(dir: &Path, name: &str, what: &str) -> PathBuf {
     dir.join(format!("{name}_{what}.csv"))
+}
+
+/// The `sorting` cell of sorting `s`: empty without sortings.
+fn sorting(spec: &DistributionSpec, s: usize) -> String {
+    spec.sortings.as_ref().map_or(String::new(), |v| num(v[s]))
 }
 
 /// Writes the three files; returns them.
@@ -73,8 +79,9 @@ pub fn pockets(spec: &DistributionSpec, ev: &Evaluated) -> String {
         let ratio = spec.grain_ratios[p.ratio];
         let pair: Vec<String> = p.pivot_pair.iter().map(|i| i.to_string()).collect();
         let head = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.seed,
+            sorting(spec, p.sorting),
             num(ratio),
             num(ratio * ev.mean_diameter),
             p.flow,
@@ -115,8 +122,8 @@ pub fn pockets(spec: &DistributionSpec, ev: &Evaluated) -> String {
 pub fn rejected(spec: &DistributionSpec, ev: &Evaluated) -> String {
     let mut s = String::from(REJECTED_COLUMNS);
     s.push('\n');
-    for (&(k, r), res) in ev.units.iter().zip(&ev.results) {
-        let ratio = num(spec.grain_ratios[r]);
+    for (&(k, so, r), res) in ev.units.iter().zip(&ev.results) {
+        let ratio = format!("{},{}", sorting(spec, so), num(spec.grain_ratios[r]));
         let c = res.census;
         for (reason, n) in [
             ("falls_through", c.falls_through),
@@ -142,7 +149,7 @@ pub fn rejected(spec: &DistributionSpec, ev: &Evaluated) -> String {
     s
 }
 
-/// Totals over every bed of one ratio: candidate triples and their rejections, pockets found,
+/// Totals over every bed of one sorting and ratio: candidate triples and their rejections, pockets found,
 /// pockets × flows rejected by reason, and pockets × flows studied.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Totals {
@@ -162,11 +169,11 @@ pub struct Totals {
     pub studied: usize,
 }
 
-/// The totals of ratio `r`.
-pub fn totals(ev: &Evaluated, r: usize) -> Totals {
+/// The totals of sorting `s` and ratio `r`.
+pub fn totals(ev: &Evaluated, (s, r): (usize, usize)) -> Totals {
     let mut t = Totals::default();
-    for (&(_, rr), res) in ev.units.iter().zip(&ev.results) {
-        if rr != r {
+    for (&(_, ss, rr), res) in ev.units.iter().zip(&ev.results) {
+        if (ss, rr) != (s, r) {
             continue;
         }
         t.candidates += res.census.candidates;
@@ -188,11 +195,10 @@ pub fn totals(ev: &Evaluated, r: usize) -> Totals {
 pub fn summary(spec: &DistributionSpec, ev: &Evaluated) -> String {
     let mut s = String::from(SUMMARY_COLUMNS);
     s.push('\n');
-    let line = |s: &mut String, ratio: f64, q: &str, level: &str, f: Option<f64>, st: Stats| {
+    let line = |s: &mut String, class: &str, q: &str, level: &str, f: Option<f64>, st: Stats| {
         let _ = writeln!(
             s,
-            "{},{q},{level},{},{},{},{},{},{},{},{},{},{}",
-            num(ratio),
+            "{class},{q},{level},{},{},{},{},{},{},{},{},{},{}",
             f.map(num).unwrap_or_default(),
             st.n,
             st.infinite,
@@ -205,15 +211,33 @@ pub fn summary(spec: &DistributionSpec, ev: &Evaluated) -> String {
             num(st.q[4]),
         );
     };
-    for (r, &ratio) in spec.grain_ratios.iter().enumerate() {
+    for (so, r) in spec.classes() {
+        let ratio = format!("{},{}", sorting(spec, so), num(spec.grain_ratios[r]));
+        let ratio = ratio.as_str();
         let of = |g: fn(&super::PocketRow) -> f64| -> Stats {
             Stats::of(
                 &ev.rows()
-                    .filter(|p| p.ratio == r)
+                    .filter(|p| p.sorting == so && p.ratio == r)
                     .map(g)
                     .collect::<Vec<_>>(),
             )
         };
+        // The sorting the beds reached (one value a bed), next to the one asked for.
+        let surface: Vec<f64> = ev
+            .units
+            .iter()
+            .zip(&ev.results)
+            .filter(|(u, _)| (u.1, u.2) == (so, r))
+            .map(|(_, res)| res.surface_sigma_ln_d)
+            .collect();
+        line(
+            &mut s,
+            ratio,
+            "surface_sigma_ln_d",
+            "",
+            None,
+            Stats::of(&surface),
+        );
         line(
             &mut s,
             ratio,
@@ -241,7 +265,7 @@ pub fn summary(spec: &DistributionSpec, ev: &Evaluated) -> String {
         );
         for (l, level) in spec.levels.iter().enumerate() {
             for (f, &fw) in spec.f_over_w.iter().enumerate() {
-                let t = spec.durations(ev, r, l, f);
+                let t = spec.durations(ev, (so, r), l, f);
                 let i: Vec<f64> = t
                     .iter()
                     .map(|&x| x * fw * crate::units::impulse_fraction(ev.shape))

@@ -1,9 +1,9 @@
 //! The Distribution study: entrainment thresholds as distributions over the pockets of natural
-//! (perturbed, randomised) beds. Over seeds of a bed × grain/bed diameter ratios × the pockets
-//! in a region × flow directions it gives, per pocket, the rolling geometry (θ0, R, m_mod, the
+//! (perturbed, randomised, poured) beds. Over seeds of a bed × bed sortings × grain/bed
+//! diameter ratios × the pockets in a region × flow directions it gives, per pocket, the rolling geometry (θ0, R, m_mod, the
 //! pivot pair), the static threshold and the exact model's critical duration and impulse at
 //! each force F/W and level; pockets that cannot be studied are counted by reason; summary
-//! statistics per ratio, level and force; optionally the DEM on a seeded subsample of the
+//! statistics per sorting, ratio, level and force; optionally the DEM on a seeded subsample of the
 //! pockets, searched from the exact prediction and compared point by point. `docs/beds.md`
 //! ("Natural beds") has the definitions and the outputs.
 
@@ -38,6 +38,10 @@ pub use sample::{BedResult, PocketRow, Reason, Stats};
 /// touching equal spheres (2/√3 − 1); above 5 it rests on the crests of a few spheres of a bed
 /// it dwarfs, and the pocket search examines ~ratio⁴ triples a sphere.
 pub const RATIO_RANGE: (f64, f64) = (0.2, 5.0);
+/// Range of a bed sorting σ (the standard deviation of ln d of the bed's random diameters):
+/// 0 is a bed of nominal sizes; e = e^1 as geometric standard deviation is Folk's "poorly
+/// sorted" (σ_φ = σ/ln 2 ≈ 1.44), beyond which a layer of spheres is no longer a model of a bed.
+pub const SORTING_RANGE: (f64, f64) = (0.0, 1.0);
 /// Most seeds of one study.
 pub const MAX_SEEDS: u32 = 10_000;
 /// Most pocket rows (pockets × flows × seeds × ratios) of one study, estimated from the first
@@ -68,8 +72,18 @@ pub struct DistributionSpec {
     /// `[PerpendicularToEdge(near_deg: 90.0)]`.
     #[serde(default = "default_flows")]
     pub flows: Vec<Flow>,
-    /// Grain diameter over the bed's mean fixed-sphere diameter (of the bed as written), each in
-    /// [0.2, 5]. Default `[1.0]`.
+    /// Bed sortings σ, the standard deviation of ln d of the bed's random diameters, each in
+    /// [0, 1]: a study axis (how the threshold distribution moves with the spread of bed sizes).
+    /// For each σ, every piece with a perturbed diameter gets `LogNormal(sigma: σ)` about its
+    /// nominal diameters, inside the bounds written for it (they keep a layer's spheres apart),
+    /// and every poured piece gets a log-normal of the same median (its D50), truncated at
+    /// e^{±3σ}; σ = 0 is the nominal sizes. Pieces without random diameters are left as they
+    /// are. Default none: the bed as written, and no `sorting` in the rows' keys.
+    #[serde(default)]
+    pub sortings: Option<Vec<f64>>,
+    /// Grain diameter over the bed's mean fixed-sphere diameter (of the bed as written, seed 0,
+    /// whatever the sortings: the grain is the same on every sorting), each in [0.2, 5].
+    /// Default `[1.0]`.
     #[serde(default = "default_ratios")]
     pub grain_ratios: Vec<f64>,
     /// Forces F/W (> 0, ≤ 1e6): for each, the shortest pulse reaching each level. A force not
@@ -170,39 +184,84 @@ impl DistributionSpec {
         }
     }
 
-    /// The (seed, ratio) beds in the study's order: seeds outer, ratios inner.
-    fn bed_units(&self) -> Vec<(u32, usize)> {
-        (0..self.seeds)
-            .flat_map(|k| (0..self.grain_ratios.len()).map(move |r| (k, r)))
+    /// The sortings studied: `None` is the bed as written.
+    pub fn sorting_levels(&self) -> Vec<Option<f64>> {
+        match &self.sortings {
+            None => vec![None],
+            Some(v) => v.iter().copied().map(Some).collect(),
+        }
+    }
+
+    /// The (sorting, ratio) classes in the study's order: sortings outer, ratios inner.
+    pub fn classes(&self) -> Vec<(usize, usize)> {
+        let ns = self.sorting_levels().len();
+        (0..ns)
+            .flat_map(|s| (0..self.grain_ratios.len()).map(move |r| (s, r)))
             .collect()
     }
 
-    /// Builds every bed and evaluates its pockets, in parallel, in the study's order.
+    /// The label of a class in the figures: `d/d_bed = r`, preceded by `σ = s, ` with sortings.
+    pub fn class_label(&self, s: usize, r: usize) -> String {
+        match &self.sortings {
+            None => format!("d/d_bed = {}", self.grain_ratios[r]),
+            Some(v) => format!("σ = {}, d/d_bed = {}", v[s], self.grain_ratios[r]),
+        }
+    }
+
+    /// The bed spec of seed `k` and sorting `s`.
+    fn spec_of(&self, beds: &Beds, k: u32, s: usize) -> Result<BedSpec, String> {
+        let seeded = sample::seeded(&beds.spec, k);
+        match self.sorting_levels()[s] {
+            None => Ok(seeded),
+            Some(sigma) => sample::sorted(&seeded, sigma),
+        }
+    }
+
+    /// The (seed, sorting) beds in the study's order: seeds outer, sortings inner.
+    fn bed_units(&self) -> Vec<(u32, usize)> {
+        let ns = self.sorting_levels().len();
+        (0..self.seeds)
+            .flat_map(|k| (0..ns).map(move |s| (k, s)))
+            .collect()
+    }
+
+    /// Builds every bed (each seed and sorting once) and evaluates its pockets for every grain
+    /// ratio, in parallel, in the study's order: seeds, then sortings, then ratios.
     pub fn evaluate(&self, ctx: &Context, beds: &Beds) -> Result<Evaluated, RunnerError> {
         let setup = self.setup(ctx);
         let units = self.bed_units();
-        let done: Vec<Result<BedDone, RunnerError>> = units
+        let sortings = self.sorting_levels();
+        let done: Vec<Result<Vec<BedDone>, RunnerError>> = units
             .par_iter()
-            .map(|&(k, r)| {
-                let bed = if k == 0 {
+            .map(|&(k, s)| {
+                let bed = if k == 0 && sortings[s].is_none() {
                     beds.first.clone()
                 } else {
-                    crate::poured::build(&sample::seeded(&beds.spec, k), &beds.base)
-                        .map_err(|e| ctx.error("seeds", format!("seed {k}: {e}")))?
+                    let at = |e: String| match sortings[s] {
+                        None => ctx.error("seeds", format!("seed {k}: {e}")),
+                        Some(x) => ctx.error("sortings", format!("seed {k}, sorting {x}: {e}")),
+                    };
+                    let spec = self.spec_of(beds, k, s).map_err(at)?;
+                    crate::poured::build(&spec, &beds.base)
+                        .map_err(|e| at(e.to_string()))?
                         .0
                 };
-                let d = self.grain_ratios[r] * beds.mean_diameter;
-                let (result, pockets) = match sample::evaluate(&bed, k, r, d, &setup) {
-                    Ok(x) => x,
-                    Err(RunnerError::Bed(e)) => {
-                        return Err(ctx.error(
-                            "grain_ratios",
-                            format!("seed {k}, ratio {}: {e}", self.grain_ratios[r]),
-                        ));
-                    }
-                    Err(e) => return Err(e),
-                };
-                Ok((bed, result, pockets))
+                (0..self.grain_ratios.len())
+                    .map(|r| {
+                        let d = self.grain_ratios[r] * beds.mean_diameter;
+                        let (result, pockets) = match sample::evaluate(&bed, k, (s, r), d, &setup) {
+                            Ok(x) => x,
+                            Err(RunnerError::Bed(e)) => {
+                                return Err(ctx.error(
+                                    "grain_ratios",
+                                    format!("seed {k}, ratio {}: {e}", self.grain_ratios[r]),
+                                ));
+                            }
+                            Err(e) => return Err(e),
+                        };
+                        Ok((bed.clone(), result, pockets))
+                    })
+                    .collect()
             })
             .collect();
         let mut out = Evaluated {
@@ -212,14 +271,13 @@ impl DistributionSpec {
             mean_diameter: beds.mean_diameter,
             shape: ctx.pulse,
         };
-        for d in done {
-            let (bed, result, pockets) = d?;
-            out.beds.push((bed, pockets));
-            out.results.push(result);
+        for (d, &(k, s)) in done.into_iter().zip(&units) {
+            for (r, (bed, result, pockets)) in d?.into_iter().enumerate() {
+                out.units.push((k, s, r));
+                out.beds.push((bed, pockets));
+                out.results.push(result);
+            }
         }
-        out.units = units;
-        out.mean_diameter = beds.mean_diameter;
-        out.shape = ctx.pulse;
         Ok(out)
     }
 }
@@ -230,8 +288,8 @@ type BedDone = (Bed, BedResult, Vec<Pocket>);
 /// Every bed evaluated.
 #[derive(Debug, Clone)]
 pub struct Evaluated {
-    /// The (seed, ratio) of each bed.
-    pub units: Vec<(u32, usize)>,
+    /// The (seed, sorting, ratio) of each bed.
+    pub units: Vec<(u32, usize, usize)>,
     /// The beds built and their pockets (in the region), in the same order.
     pub beds: Vec<(Bed, Vec<Pocket>)>,
     /// Their results.
@@ -270,7 +328,7 @@ impl StudySpec for DistributionSpec {
     }
 
     fn plan(&self, ctx: &Context) -> Plan {
-        let axes = (self.grain_ratios.len() * self.levels.len() * self.f_over_w.len()) as f64;
+        let axes = (self.classes().len() * self.levels.len() * self.f_over_w.len()) as f64;
         let mut plan = Plan {
             units: axes,
             files: 4.0 + 2.0 * figures::count(self) as f64,
@@ -330,6 +388,19 @@ impl StudySpec for DistributionSpec {
                 "give 1 to 16 grain/bed diameter ratios, each in [{lo}, {hi}] (below ~0.155 a grain falls through a triangle of touching spheres)"
             ),
         )?;
+        if let Some(v) = &self.sortings {
+            let (lo, hi) = SORTING_RANGE;
+            require(
+                !v.is_empty()
+                    && v.len() <= 16
+                    && v.iter().all(|x| x.is_finite() && (lo..=hi).contains(x)),
+                ctx,
+                "sortings",
+                &format!(
+                    "give 1 to 16 sortings σ (standard deviation of ln d of the bed's random diameters), each in [{lo}, {hi}]"
+                ),
+            )?;
+        }
         require(
             !self.f_over_w.is_empty()
                 && self.f_over_w.len() <= 64
@@ -392,6 +463,26 @@ impl StudySpec for DistributionSpec {
         let random = |p: &entrain_bed::PieceSpec| {
             p.perturb.is_some() || matches!(p.kind, entrain_bed::PieceKind::Poured { .. })
         };
+        if self.sortings.is_some() {
+            // Every sorting's bed of seed 0 is built here when it is cheap (no pour), so that a
+            // sorting whose sizes overlap a layer's spheres is refused before the run.
+            let pours = beds
+                .spec
+                .pieces
+                .iter()
+                .any(|p| matches!(p.kind, entrain_bed::PieceKind::Poured { .. }));
+            for (s, sigma) in self.sorting_levels().into_iter().enumerate() {
+                let sigma = sigma.unwrap_or(0.0);
+                let spec = self
+                    .spec_of(&beds, 0, s)
+                    .map_err(|e| ctx.error("sortings", format!("sorting {sigma}: {e}")))?;
+                if !pours {
+                    crate::poured::build(&spec, &beds.base).map_err(|e| {
+                        ctx.error("sortings", format!("sorting {sigma}, seed 0: {e}"))
+                    })?;
+                }
+            }
+        }
         if self.seeds > 1 && !beds.spec.pieces.iter().any(random) {
             return Err(ctx.error(
                 "seeds",
@@ -410,13 +501,13 @@ impl StudySpec for DistributionSpec {
         let rows = pockets.len() as f64
             * self.flows.len() as f64
             * f64::from(self.seeds)
-            * self.grain_ratios.len() as f64;
+            * self.classes().len() as f64;
         require(
             rows <= MAX_POCKET_ROWS,
             ctx,
             "seeds",
             &format!(
-                "about {rows:.3e} pocket rows ({} pockets in the region × flows × seeds × ratios): at most {MAX_POCKET_ROWS:e}",
+                "about {rows:.3e} pocket rows ({} pockets in the region × flows × seeds × sortings × ratios): at most {MAX_POCKET_ROWS:e}",
                 pockets.len()
             ),
         )?;
@@ -444,23 +535,21 @@ impl StudySpec for DistributionSpec {
         })?;
         let files = files::write(&dir, self, &ev)?;
         sink.wrote(files);
-        // The summary rows: one per ratio, level and force.
+        // The summary rows: one per sorting, ratio, level and force.
         let mut units = vec![];
-        for r in 0..self.grain_ratios.len() {
+        for (s, r) in self.classes() {
             for l in 0..self.levels.len() {
                 for f in 0..self.f_over_w.len() {
-                    units.push((r, l, f));
+                    units.push((s, r, l, f));
                 }
             }
         }
         let mut rows = sink.units(
             &self.name,
             &units,
-            |&(r, l, f)| self.summary_id(r, l, f),
+            |&u| self.summary_id(u),
             |_| 1.0,
-            |&(r, l, f)| {
-                Ok(self.summary_measured(ctx, &ev, (r, l, f), exact_s / units.len() as f64))
-            },
+            |&u| Ok(self.summary_measured(ctx, &ev, u, exact_s / units.len() as f64)),
         )?;
         if let Some(d) = &self.dem {
             rows.extend(self.dem_rows(ctx, sink, &ev, d)?);
@@ -477,7 +566,16 @@ impl StudySpec for DistributionSpec {
 }
 
 impl DistributionSpec {
-    fn summary_id(&self, r: usize, l: usize, f: usize) -> Id {
+    /// `sorting=σ:` for the keys of a study with sortings, nothing without (the keys of a
+    /// study written before sortings existed stay as they were).
+    fn sorting_key(&self, s: usize) -> String {
+        match &self.sortings {
+            None => String::new(),
+            Some(v) => format!("sorting={}:", v[s]),
+        }
+    }
+
+    fn summary_id(&self, (s, r, l, f): (usize, usize, usize, usize)) -> Id {
         Id {
             study: self.name.clone(),
             kind: Kind::Distribution,
@@ -485,7 +583,8 @@ impl DistributionSpec {
             target: Some(self.levels[l]),
             case: None,
             key: format!(
-                "summary:ratio={}:{}:{}",
+                "summary:{}ratio={}:{}:{}",
+                self.sorting_key(s),
                 self.grain_ratios[r],
                 self.levels[l].label(),
                 self.f_over_w[f]
@@ -493,12 +592,18 @@ impl DistributionSpec {
         }
     }
 
-    /// The critical durations (T/t_ff; +∞ below a pocket's static threshold) of ratio `r`,
-    /// level `l` and force `f`, over every pocket studied.
-    pub fn durations(&self, ev: &Evaluated, r: usize, l: usize, f: usize) -> Vec<f64> {
+    /// The critical durations (T/t_ff; +∞ below a pocket's static threshold) of sorting `s`,
+    /// ratio `r`, level `l` and force `f`, over every pocket studied.
+    pub fn durations(
+        &self,
+        ev: &Evaluated,
+        (s, r): (usize, usize),
+        l: usize,
+        f: usize,
+    ) -> Vec<f64> {
         let j = l * self.f_over_w.len() + f;
         ev.rows()
-            .filter(|p| p.ratio == r)
+            .filter(|p| p.sorting == s && p.ratio == r)
             .map(|p| p.critical[j].map_or(f64::INFINITY, |c| c.0))
             .collect()
     }
@@ -507,10 +612,10 @@ impl DistributionSpec {
         &self,
         ctx: &Context,
         ev: &Evaluated,
-        (r, l, f): (usize, usize, usize),
+        (s, r, l, f): (usize, usize, usize, usize),
         wall_s: f64,
     ) -> Measured {
-        let t = Stats::of(&self.durations(ev, r, l, f));
+        let t = Stats::of(&self.durations(ev, (s, r), l, f));
         let fw = self.f_over_w[f];
         let finite = |x: f64| x.is_finite().then_some(x);
         Measured {
@@ -521,7 +626,10 @@ impl DistributionSpec {
             runs: t.n as u64,
             wall_s,
             note: format!(
-                "grain ratio {}: {} pockets, {} below their static threshold; T/t_ff q10 {} q50 {} q90 {}, mean {} (finite), std {}",
+                "{}grain ratio {}: {} pockets, {} below their static threshold; T/t_ff q10 {} q50 {} q90 {}, mean {} (finite), std {}",
+                self.sortings
+                    .as_ref()
+                    .map_or(String::new(), |v| format!("sorting σ {}, ", v[s])),
                 self.grain_ratios[r],
                 t.n,
                 t.infinite,
@@ -602,8 +710,9 @@ impl DistributionSpec {
             target: Some(self.levels[p.level]),
             case: None,
             key: format!(
-                "dem:seed={}:ratio={}:flow={}:pocket={}:{}:{}",
+                "dem:seed={}:{}ratio={}:flow={}:pocket={}:{}:{}",
                 row.seed,
+                self.sorting_key(row.sorting),
                 self.grain_ratios[row.ratio],
                 row.flow,
                 row.pocket,

@@ -58,6 +58,8 @@ impl Reason {
 pub struct PocketRow {
     /// Seed index k of the bed (0 is the bed as written).
     pub seed: u32,
+    /// Index into the study's sortings (0 without sortings).
+    pub sorting: usize,
     /// Index into the study's grain ratios.
     pub ratio: usize,
     /// Index into the study's flows.
@@ -96,6 +98,12 @@ pub struct BedResult {
     pub rejected: Vec<(Reason, usize, String)>,
     /// Pockets found in the region (before the flows).
     pub pockets: usize,
+    /// The bed's sorting as built: the standard deviation of ln d over the fixed spheres that
+    /// support a pocket found (n − 1; NaN with fewer than two) — the surface the grain sees,
+    /// which the sorting asked for reaches only as far as the pieces' bounds let it.
+    pub surface_sigma_ln_d: f64,
+    /// How many fixed spheres support a pocket found.
+    pub surface_spheres: usize,
 }
 
 /// What one bed is evaluated with.
@@ -131,6 +139,67 @@ pub fn seeded(spec: &BedSpec, k: u32) -> BedSpec {
         }
     }
     s
+}
+
+/// The bed spec with sorting `sigma` (the standard deviation of ln d): every piece with a
+/// perturbed diameter gets `LogNormal(sigma)` about its nominal diameters inside the bounds
+/// written for it — bounds a layer needs to keep its spheres apart, so they stay — and every
+/// poured piece a log-normal of its distribution's median (D50) truncated at e^{±3σ} (a pour
+/// has no spacing to respect; ±3σ keeps 99.7 % of the untruncated draws). σ = 0 gives the
+/// nominal diameters (the perturbation's diameter dropped; a pour of equal grains). An error
+/// when no piece has random diameters: the sorting would change nothing.
+pub fn sorted(spec: &BedSpec, sigma: f64) -> Result<BedSpec, String> {
+    use entrain_bed::{DiameterDistribution as D, GrainSizes, PieceKind};
+    let mut s = spec.clone();
+    let mut changed = 0;
+    for piece in &mut s.pieces {
+        if let Some(p) = piece.perturb.as_mut() {
+            if let Some(dist) = p.diameter {
+                let (min, max) = match dist {
+                    D::Uniform { min, max }
+                    | D::Normal { min, max, .. }
+                    | D::LogNormal { min, max, .. } => (min, max),
+                };
+                p.diameter = (sigma > 0.0).then_some(D::LogNormal { sigma, min, max });
+                changed += 1;
+            }
+        }
+        if let PieceKind::Poured { diameter, .. } = &mut piece.kind {
+            let median = diameter.median();
+            *diameter = if sigma > 0.0 {
+                GrainSizes::LogNormal {
+                    median,
+                    sigma,
+                    min: median * (-3.0 * sigma).exp(),
+                    max: median * (3.0 * sigma).exp(),
+                }
+            } else {
+                GrainSizes::Equal { diameter: median }
+            };
+            changed += 1;
+        }
+    }
+    if changed == 0 {
+        return Err("no piece of the bed has random diameters (a `perturb.diameter` or a `Poured` piece): a sorting would change nothing".into());
+    }
+    Ok(s)
+}
+
+/// The standard deviation of ln d (n − 1) over the fixed spheres that support one of
+/// `pockets`, and how many they are; NaN with fewer than two.
+pub fn surface_sorting(bed: &Bed, pockets: &[Pocket]) -> (f64, usize) {
+    let mut ids: Vec<usize> = pockets.iter().flat_map(|p| p.supports).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let radii = bed.fixed.radii();
+    let ln: Vec<f64> = ids.iter().map(|&i| (2.0 * radii[i]).ln()).collect();
+    let n = ln.len();
+    if n < 2 {
+        return (f64::NAN, n);
+    }
+    let mean = ln.iter().sum::<f64>() / n as f64;
+    let var = ln.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (var.sqrt(), n)
 }
 
 /// The placement spec for a grain of `diameter` pushed along `flow`.
@@ -225,11 +294,12 @@ type Studied = Result<PocketRow, (Reason, String)>;
 pub fn evaluate(
     bed: &Bed,
     seed: u32,
-    ratio: usize,
+    (sorting, ratio): (usize, usize),
     diameter: f64,
     setup: &Setup<'_>,
 ) -> Result<(BedResult, Vec<Pocket>), RunnerError> {
     let (pockets, census) = bed.pocket_census(diameter, setup.region)?;
+    let (surface_sigma_ln_d, surface_spheres) = surface_sorting(bed, &pockets);
     let mut units = Vec::with_capacity(pockets.len() * setup.flows.len());
     for f in 0..setup.flows.len() {
         for p in 0..pockets.len() {
@@ -253,6 +323,7 @@ pub fn evaluate(
             let pocket = &pockets[p];
             Ok(Ok(PocketRow {
                 seed,
+                sorting,
                 ratio,
                 flow: f,
                 pocket: p,
@@ -277,6 +348,8 @@ pub fn evaluate(
     let mut result = BedResult {
         census,
         pockets: pockets.len(),
+        surface_sigma_ln_d,
+        surface_spheres,
         ..BedResult::default()
     };
     for o in outcomes {

@@ -2,8 +2,10 @@
 //! θ0, R and critical pulse against the closed-form geometry of a regular pocket; the θ0
 //! distribution of perturbed layers converging with the seeds (two-sample Kolmogorov–Smirnov
 //! distances between disjoint seed sets shrinking); the DEM against the exact model on sampled
-//! pockets; bit-for-bit determinism on 1 and 2 threads; bad values refused at their field with
-//! their valid range.
+//! pockets; the sorting axis (σ = 0 collapsing a touching layer to the closed form again, the
+//! bed's surface reaching the σ asked for as a truncated normal in ln d predicts, θ0's spread
+//! growing with σ); bit-for-bit determinism on 1 and 2 threads; bad values refused at their
+//! field with their valid range.
 
 use std::path::{Path, PathBuf};
 
@@ -97,7 +99,7 @@ fn a_perfect_layer_gives_the_closed_form_theta0() {
         let rows: Vec<&PocketRow> = ev.rows().filter(|p| p.ratio == r).collect();
         // 2 × 11 × 11 pockets, half of each orientation.
         assert_eq!(rows.len(), 121, "ratio {ratio}");
-        let t = files::totals(&ev, r);
+        let t = files::totals(&ev, (0, r));
         assert_eq!(t.pockets, 242);
         assert_eq!(t.rejected, [121, 0, 0, 0], "ratio {ratio}: {t:?}");
         assert_eq!(t.studied + t.rejected.iter().sum::<usize>(), t.pockets);
@@ -106,7 +108,7 @@ fn a_perfect_layer_gives_the_closed_form_theta0() {
             assert!((p.r_over_d - r_over_d).abs() < 1e-12);
             assert_eq!(p.pivot_pair.len(), 2);
         }
-        let s = Stats::of(&spec.durations(&ev, r, 0, 0));
+        let s = Stats::of(&spec.durations(&ev, (0, r), 0, 0));
         assert_eq!(s.infinite, 0);
         assert!(s.q[4] / s.q[0] - 1.0 < 1e-8, "{s:?}");
         // …and equals the exact model on the regular pocket built by the pivot crate itself.
@@ -130,6 +132,118 @@ fn a_perfect_layer_gives_the_closed_form_theta0() {
     }
     // θ0 = atan(2√2) for equal spheres, the paper's value.
     assert!((regular_theta0(1.0).0.tan() - 8f64.sqrt()).abs() < 1e-12);
+}
+
+/// A touching layer whose diameters may only shrink (bounds [6.4, 8] mm about the nominal 8 mm,
+/// no centre moved) sorted at σ = 0, 0.02 and 0.05: σ = 0 is the perfect layer again — every
+/// pocket the closed form's θ0 for the grain studied (to 1e-12, as the perfect layer's test) —
+/// and θ0's standard deviation over the pockets grows with σ, from 0.
+#[test]
+fn sorting_zero_is_the_perfect_layer_and_theta0_spreads_with_sorting() {
+    let d = dir("sorting-zero");
+    let bed = r#"Inline((pieces: [(
+        kind: HexLayer(nx: 12, ny: 12, diameter: 0.008),
+        perturb: Some((seed: 3, diameter: Some(Normal(std: 0.0002, min: 0.0064, max: 0.008)))),
+    )]))"#;
+    let l = scenario(
+        &d,
+        &format!(
+            "Distribution((name: \"s\", bed: {bed}, sortings: Some([0.0, 0.02, 0.05]), f_over_w: [2.0], levels: [Crest]))"
+        ),
+    )
+    .unwrap();
+    let spec = spec_of(&l);
+    let ev = evaluated(&l);
+    // The grain is 1.0 × the mean diameter of the bed as written (seed 0, σ of the writing),
+    // whatever the sorting: on the nominal spheres it is a ratio below 1.
+    let ratio = ev.mean_diameter / 0.008;
+    assert!(ratio < 0.99);
+    let (theta, _) = regular_theta0(ratio);
+    let mut spread = vec![];
+    for s in 0..3 {
+        let th: Vec<f64> = ev
+            .rows()
+            .filter(|p| p.sorting == s)
+            .map(|p| p.theta0)
+            .collect();
+        assert_eq!(th.len(), 121, "sorting {s}");
+        if s == 0 {
+            let worst = th.iter().map(|t| (t - theta).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-12, "θ0 off the closed form by {worst:e}");
+            assert_eq!(files::totals(&ev, (0, 0)).rejected, [121, 0, 0, 0]);
+        }
+        spread.push(Stats::of(&th).std);
+    }
+    assert!(spread[0] < 1e-12, "{spread:?}");
+    assert!(
+        spread[1] > 1e-3 && spread[2] > 1.5 * spread[1],
+        "{spread:?}"
+    );
+    // The summary and pocket files carry the sorting.
+    let summary = files::summary(spec, &ev);
+    assert!(summary.starts_with("sorting,grain_ratio,"));
+    assert!(summary.contains("\n2e-2,1e0,theta0_deg,"), "{summary}");
+}
+
+/// The standard deviation of a normal of standard deviation 1 truncated to [a, b].
+fn truncated_std(a: f64, b: f64) -> f64 {
+    let phi = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    // Φ(b) − Φ(a) by the midpoint rule on 20,000 cells: error ~1e-9, far below what is tested.
+    let n = 20_000;
+    let h = (b - a) / n as f64;
+    let z: f64 = (0..n).map(|i| phi(a + (i as f64 + 0.5) * h)).sum::<f64>() * h;
+    let m = (phi(a) - phi(b)) / z;
+    (1.0 + (a * phi(a) - b * phi(b)) / z - m * m).sqrt()
+}
+
+/// The surface of a sorted bed has the sorting asked for: a 20 × 20 layer with room (8 mm
+/// spheres 12 mm apart, bounds [4, 12] mm), σ = 0.05, 0.1 and 0.2 over 6 seeds; the standard
+/// deviation of ln d over the spheres supporting a pocket is the truncated normal's,
+/// σ·s(ln(4/8)/σ, ln(12/8)/σ) — σ itself for the two smaller, 0.94 σ for 0.2, whose bound at
+/// +2σ cuts. Tolerance 5 %: one bed's ~400 surface spheres estimate a standard deviation to
+/// ~1/√(2·400) = 3.5 %, the mean of 6 beds to 1.4 %, so 5 % is 3.5 of those; a sorting not
+/// applied (σ = 0.1 as written for every σ) misses by 50–100 %. Grain ratio 2 (a 16 mm grain)
+/// so that every sphere supports some pocket and the surface is the whole layer, not a
+/// selection of it.
+#[test]
+fn a_sorted_bed_surface_has_the_sorting_asked_for() {
+    let d = dir("sorting-surface");
+    let bed = r#"Inline((pieces: [(
+        kind: HexLayer(nx: 20, ny: 20, diameter: 0.008, gap: 0.004),
+        perturb: Some((seed: 5, diameter: Some(LogNormal(sigma: 0.1, min: 0.004, max: 0.012)))),
+    )]))"#;
+    let l = scenario(
+        &d,
+        &format!(
+            "Distribution((name: \"s\", bed: {bed}, seeds: 6, sortings: Some([0.05, 0.1, 0.2]), grain_ratios: [2.0], f_over_w: [2.0], levels: [Crest]))"
+        ),
+    )
+    .unwrap();
+    let ev = evaluated(&l);
+    for (s, sigma) in [0.05f64, 0.1, 0.2].into_iter().enumerate() {
+        let beds: Vec<&BedResult> = ev
+            .units
+            .iter()
+            .zip(&ev.results)
+            .filter(|(u, _)| u.1 == s)
+            .map(|(_, r)| r)
+            .collect();
+        assert_eq!(beds.len(), 6);
+        for b in &beds {
+            // Every sphere of the layer supports a pocket: the surface is not a selection.
+            assert!(b.surface_spheres >= 390, "{}", b.surface_spheres);
+            // Of the 2 × 19 × 19 = 722 triangles of neighbours, some host no grain at σ 0.2
+            // (a large neighbour blocks it); most do.
+            assert!(b.pockets > 600, "{:?}", b.census);
+        }
+        let mean = beds.iter().map(|b| b.surface_sigma_ln_d).sum::<f64>() / 6.0;
+        let expect = sigma * truncated_std((0.5f64).ln() / sigma, (1.5f64).ln() / sigma);
+        assert!(
+            (mean / expect - 1.0).abs() < 0.05,
+            "σ {sigma}: surface {mean} against {expect}"
+        );
+    }
+    assert!((truncated_std(-40.0, 40.0) - 1.0).abs() < 1e-9);
 }
 
 /// The two-sample Kolmogorov–Smirnov distance between two samples.
@@ -254,7 +368,7 @@ fn one_and_two_threads_give_the_same_bits() {
     let l = scenario(
         &d,
         &format!(
-            "Distribution((name: \"thr\", bed: {PERTURBED}, seeds: 6, grain_ratios: [0.8, 1.3], flows: [PerpendicularToEdge(near_deg: 90.0), Angle(deg: 30.0)], f_over_w: [0.9, 3.0], levels: [Lambda(0.27), Crest]))"
+            "Distribution((name: \"thr\", bed: {PERTURBED}, seeds: 6, sortings: Some([0.0, 0.02]), grain_ratios: [0.8, 1.3], flows: [PerpendicularToEdge(near_deg: 90.0), Angle(deg: 30.0)], f_over_w: [0.9, 3.0], levels: [Lambda(0.27), Crest]))"
         ),
     )
     .unwrap();
@@ -326,6 +440,20 @@ fn bad_values_are_located_with_their_range() {
             "no pocket",
         ),
         (
+            format!(
+                "Distribution((name: \"b\", bed: {PERTURBED}, sortings: Some([1.5]), f_over_w: [2.0]))"
+            ),
+            "studies[0].sortings",
+            "[0, 1]",
+        ),
+        (
+            format!(
+                "Distribution((name: \"b\", bed: {PERFECT}, sortings: Some([0.1]), f_over_w: [2.0]))"
+            ),
+            "studies[0].sortings",
+            "no piece of the bed has random diameters",
+        ),
+        (
             "Distribution((name: \"b\", bed: Path(\"missing.ron\"), f_over_w: [2.0]))".to_string(),
             "studies[0].bed",
             "missing.ron",
@@ -359,4 +487,69 @@ fn quantiles_rank_infinity_last() {
     assert!((s.q[0] - 1.4).abs() < 1e-15);
     assert!(s.q[4].is_infinite());
     assert_eq!(s.mean, 2.5);
+}
+
+/// What a sorting does to a spec: a perturbed layer keeps its bounds and gets `LogNormal(σ)`; a
+/// poured sieve gets a log-normal of its D50 (by mass, 4·2^0.4 mm on this curve) truncated at
+/// e^{±3σ}; σ = 0 drops the perturbed diameter and pours equal grains; a piece without random
+/// diameters is left alone.
+#[test]
+fn a_sorting_rewrites_the_random_pieces_only() {
+    use entrain_bed::{DiameterDistribution as D, GrainSizes, PieceKind};
+    let spec = BedSpec::from_ron(
+        r#"(pieces: [
+            (kind: HexLayer(nx: 4, ny: 4, diameter: 0.008)),
+            (kind: HexLayer(nx: 4, ny: 4, diameter: 0.008, gap: 0.002),
+             perturb: Some((seed: 1, diameter: Some(Uniform(min: 0.006, max: 0.010))))),
+            (kind: Poured(seed: 2, grains: 10, x: (0.0, 0.04), y: (0.0, 0.04),
+             diameter: Sieve(curve: [(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)]))),
+        ])"#,
+        "t.ron",
+    )
+    .unwrap();
+    let s = sample::sorted(&spec, 0.2).unwrap();
+    assert_eq!(s.pieces[0], spec.pieces[0]);
+    assert_eq!(
+        s.pieces[1].perturb.as_ref().unwrap().diameter,
+        Some(D::LogNormal {
+            sigma: 0.2,
+            min: 0.006,
+            max: 0.010
+        })
+    );
+    let d50 = 0.004 * 2f64.powf(0.4);
+    match &s.pieces[2].kind {
+        PieceKind::Poured {
+            diameter:
+                GrainSizes::LogNormal {
+                    median,
+                    sigma,
+                    min,
+                    max,
+                },
+            ..
+        } => {
+            assert!((median / d50 - 1.0).abs() < 1e-12);
+            assert_eq!(*sigma, 0.2);
+            assert!((min / (d50 * (-0.6f64).exp()) - 1.0).abs() < 1e-12);
+            assert!((max / (d50 * 0.6f64.exp()) - 1.0).abs() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+    let z = sample::sorted(&spec, 0.0).unwrap();
+    assert_eq!(z.pieces[1].perturb.as_ref().unwrap().diameter, None);
+    assert!(matches!(
+        z.pieces[2].kind,
+        PieceKind::Poured { diameter: GrainSizes::Equal { diameter }, .. } if (diameter / d50 - 1.0).abs() < 1e-12
+    ));
+    let plain = BedSpec::from_ron(
+        r#"(pieces: [(kind: HexLayer(nx: 4, ny: 4, diameter: 0.008))])"#,
+        "p.ron",
+    )
+    .unwrap();
+    assert!(
+        sample::sorted(&plain, 0.1)
+            .unwrap_err()
+            .contains("no piece")
+    );
 }
