@@ -144,10 +144,10 @@ impl GrainSizes {
         }
     }
 
-    /// The median diameter (m) as the distribution is written: `Equal`'s diameter, `Uniform`'s
-    /// midpoint, `Normal`'s mean, `LogNormal`'s median (before truncation), and a `Sieve`'s
-    /// D50 — where the curve passes half the mass, interpolated linearly in ln d as its
-    /// segments are spread.
+    /// The median diameter by number (m) as the distribution is written: `Equal`'s diameter,
+    /// `Uniform`'s midpoint, `Normal`'s mean, `LogNormal`'s median (before truncation), and
+    /// for a `Sieve` the diameter half the grains are finer than — not its D50, which is by
+    /// mass and coarser (a sieve's fine segments hold many small grains for little mass).
     pub fn median(&self) -> f64 {
         match self {
             GrainSizes::Equal { diameter } => *diameter,
@@ -155,12 +155,28 @@ impl GrainSizes {
             GrainSizes::Normal { mean, .. } => *mean,
             GrainSizes::LogNormal { median, .. } => *median,
             GrainSizes::Sieve { curve } => {
-                for w in curve.windows(2) {
-                    let ((d0, p0), (d1, p1)) = (w[0], w[1]);
-                    if p1 >= 0.5 && p1 > p0 {
-                        let u = ((0.5 - p0) / (p1 - p0)).clamp(0.0, 1.0);
-                        return (d0.ln() + u * (d1 / d0).ln()).exp();
+                // A segment's mass share is uniform in ln d, so its grains per ln d go as d⁻³:
+                // from a to x it holds share·(a⁻³ − x⁻³)/(3 ln(b/a)) grains (in units of
+                // π/6-volumes), as `sample` weighs them.
+                let count = |(a, pa): (f64, f64), (b, pb): (f64, f64), x: f64| {
+                    let share = pb - pa;
+                    if share <= 0.0 {
+                        0.0
+                    } else {
+                        share * (a.powi(-3) - x.powi(-3)) / (3.0 * (b / a).ln())
                     }
+                };
+                let total: f64 = curve.windows(2).map(|w| count(w[0], w[1], w[1].0)).sum();
+                let mut left = 0.5 * total;
+                for w in curve.windows(2) {
+                    let (a, b) = (w[0], w[1]);
+                    let n = count(a, b, b.0);
+                    if n >= left && n > 0.0 {
+                        let share = b.1 - a.1;
+                        let inv = a.0.powi(-3) - left * 3.0 * (b.0 / a.0).ln() / share;
+                        return inv.powf(-1.0 / 3.0).clamp(a.0, b.0);
+                    }
+                    left -= n;
                 }
                 curve.last().map_or(0.0, |p| p.0)
             }
@@ -457,32 +473,30 @@ mod tests {
         assert!(d.iter().all(|&x| (0.002..=0.016).contains(&x)));
     }
 
-    /// A sieve's D50: on the curve above, half the mass passes between 4 and 8 mm at 0.4 of the
-    /// way in ln d (fractions 0.3 → 0.8), i.e. 4 · 2^0.4 mm — and the drawn grains' mass median
-    /// is there too (4 × 10⁵ draws: the mass CDF's noise ~0.003 moves the D50 by ~1e-2 mm, so
-    /// 0.5 % is a few times the noise and far below the 4-to-8 mm segment a wrong one would miss).
+    /// A sieve's median by number, by hand on the curve above: per unit of π/6-volume the
+    /// segments hold 0.3·(2⁻³ − 4⁻³)/(3 ln 2) = 0.01578, 0.5·(4⁻³ − 8⁻³)/(3 ln 2) = 0.00329 and
+    /// 0.2·(8⁻³ − 16⁻³)/(3 ln 2) = 0.000164 grains (d in mm), so half of the 0.01923 falls in
+    /// the first segment, where 2⁻³ − x⁻³ = 0.009616 · 3 ln 2 / 0.3, x = 2.578 mm — and the drawn
+    /// grains' median is there (4 × 10⁵ draws: the median's noise is ~1e-3 relative, so 5e-3 is
+    /// five of those, far below the 2-to-4 mm segment a wrong median would leave; the D50 by
+    /// mass is 5.28 mm).
     #[test]
-    fn a_sieve_median_is_its_d50() {
+    fn a_sieve_median_is_by_number() {
         let sizes = GrainSizes::Sieve {
             curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
         };
-        let d50 = 0.004 * 2f64.powf(0.4);
-        assert!((sizes.median() / d50 - 1.0).abs() < 1e-12);
+        let seg = |p: f64, a: f64, b: f64| p * (a.powi(-3) - b.powi(-3)) / (3.0 * 2f64.ln());
+        let total = seg(0.3, 2.0, 4.0) + seg(0.5, 4.0, 8.0) + seg(0.2, 8.0, 16.0);
+        let x_mm = (2f64.powi(-3) - 0.5 * total * 3.0 * 2f64.ln() / 0.3).powf(-1.0 / 3.0);
+        assert!((x_mm - 2.578).abs() < 1e-3, "{x_mm}");
+        assert!((sizes.median() / (x_mm * 1e-3) - 1.0).abs() < 1e-12);
         let mut d = draw(&sizes, 400_000);
         d.sort_by(f64::total_cmp);
-        let total: f64 = d.iter().map(|x| x.powi(3)).sum();
-        let mut acc = 0.0;
-        let mass_median = d
-            .iter()
-            .find(|x| {
-                acc += x.powi(3);
-                acc >= 0.5 * total
-            })
-            .copied()
-            .unwrap();
+        let drawn = d[d.len() / 2];
         assert!(
-            (mass_median / d50 - 1.0).abs() < 5e-3,
-            "{mass_median} vs {d50}"
+            (drawn / sizes.median() - 1.0).abs() < 5e-3,
+            "{drawn} vs {}",
+            sizes.median()
         );
         let eq = GrainSizes::Equal { diameter: 0.003 };
         assert_eq!(eq.median(), 0.003);

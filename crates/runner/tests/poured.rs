@@ -67,7 +67,8 @@ fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
 /// grains) with its sizes log-normal about their median at σ = 0.2 (truncated at e^{±0.6}), and
 /// at σ = 0 as written. The surface the grain sees (the spheres supporting a pocket, ~70 here)
 /// has σ of ln d near 0 for σ = 0 — the freeze's shrink of ≤ 1.2 % of a radius is all the spread
-/// there is — and near 0.2·0.986 (the ±3σ truncation) for σ = 0.2. Tolerance: 0.01 for the first
+/// there is; the bed as written is equal grains too, so this half only checks that σ = 0 adds
+/// no spread — and near 0.2·0.986 (the ±3σ truncation) for σ = 0.2. Tolerance: 0.01 for the first
 /// (the shrink's bound); [0.14, 0.26] for the second, ±30 %: ~70 spheres estimate a standard
 /// deviation to ±8.5 %, and a pour may sort its surface by size (large grains left on top), which
 /// this bound allows but a sorting not applied (0) or applied twice would not pass.
@@ -98,6 +99,17 @@ fn a_poured_bed_takes_the_sorting_asked_for() {
         ),
     )
     .unwrap();
+    // A sorting whose largest grain, D50·e^{3σ} = 8 mm · e³, does not fit the 64 mm pour box is
+    // refused when the scenario is checked, at `sortings`, before any pour of it is made.
+    let text = std::fs::read_to_string(&file).unwrap();
+    let wide = dir.join("wide.ron");
+    std::fs::write(&wide, text.replace("[0.0, 0.2]", "[1.0]")).unwrap();
+    match load(&wide) {
+        Err(entrain_runner::RunnerError::Scenario { field, message, .. }) => {
+            assert_eq!(field, "studies[0].sortings", "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
     let loaded = load(&file).unwrap();
     let out = dir.join("out");
     run(

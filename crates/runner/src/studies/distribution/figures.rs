@@ -54,6 +54,7 @@ pub fn write(
                     .collect(),
             )
         })
+        .take(MAX_CURVES)
         .collect();
     let equal = (8f64.sqrt()).atan().to_degrees();
     put(

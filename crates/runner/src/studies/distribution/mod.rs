@@ -44,7 +44,7 @@ pub const RATIO_RANGE: (f64, f64) = (0.2, 5.0);
 pub const SORTING_RANGE: (f64, f64) = (0.0, 1.0);
 /// Most seeds of one study.
 pub const MAX_SEEDS: u32 = 10_000;
-/// Most pocket rows (pockets × flows × seeds × ratios) of one study, estimated from the first
+/// Most pocket rows (pockets × flows × seeds × sortings × ratios) of one study, estimated from the first
 /// bed: ~200 bytes each in memory and in the pockets file.
 pub const MAX_POCKET_ROWS: f64 = 2e7;
 /// Most DEM pockets of the subsample.
@@ -75,9 +75,9 @@ pub struct DistributionSpec {
     /// Bed sortings σ, the standard deviation of ln d of the bed's random diameters, each in
     /// [0, 1]: a study axis (how the threshold distribution moves with the spread of bed sizes).
     /// For each σ, every piece with a perturbed diameter gets `LogNormal(sigma: σ)` about its
-    /// nominal diameters, inside the bounds written for it (they keep a layer's spheres apart),
-    /// and every poured piece gets a log-normal of the same median (its D50), truncated at
-    /// e^{±3σ}; σ = 0 is the nominal sizes. Pieces without random diameters are left as they
+    /// nominal diameters, inside the bounds written for it (they keep a layer's spheres apart;
+    /// the nominal diameter must lie inside them), and every poured piece gets a log-normal of
+    /// the same median by number, truncated at e^{±3σ}; σ = 0 is the nominal sizes. Pieces without random diameters are left as they
     /// are. Default none: the bed as written, and no `sorting` in the rows' keys.
     #[serde(default)]
     pub sortings: Option<Vec<f64>>,
@@ -102,7 +102,8 @@ pub struct DistributionSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DemSample {
-    /// Pockets drawn (without replacement, from all pockets × flows × seeds × ratios studied),
+    /// Pockets drawn (without replacement, from all pockets × flows × seeds × sortings × ratios
+    /// studied),
     /// in [1, 10000]; all of them when there are fewer.
     pub pockets: usize,
     /// Seed of the draw. Default 0.
@@ -252,9 +253,14 @@ impl DistributionSpec {
                         let (result, pockets) = match sample::evaluate(&bed, k, (s, r), d, &setup) {
                             Ok(x) => x,
                             Err(RunnerError::Bed(e)) => {
+                                let sorting =
+                                    sortings[s].map_or(String::new(), |x| format!(", sorting {x}"));
                                 return Err(ctx.error(
                                     "grain_ratios",
-                                    format!("seed {k}, ratio {}: {e}", self.grain_ratios[r]),
+                                    format!(
+                                        "seed {k}{sorting}, ratio {}: {e}",
+                                        self.grain_ratios[r]
+                                    ),
                                 ));
                             }
                             Err(e) => return Err(e),
@@ -388,7 +394,16 @@ impl StudySpec for DistributionSpec {
                 "give 1 to 16 grain/bed diameter ratios, each in [{lo}, {hi}] (below ~0.155 a grain falls through a triangle of touching spheres)"
             ),
         )?;
+        // A value given twice would give two rows one key: a resumed run would skip the second.
+        let distinct = |v: &[f64]| v.iter().enumerate().all(|(i, x)| !v[..i].contains(x));
+        require(
+            distinct(&self.grain_ratios),
+            ctx,
+            "grain_ratios",
+            "give each grain ratio once",
+        )?;
         if let Some(v) = &self.sortings {
+            require(distinct(v), ctx, "sortings", "give each sorting once")?;
             let (lo, hi) = SORTING_RANGE;
             require(
                 !v.is_empty()
@@ -476,7 +491,18 @@ impl StudySpec for DistributionSpec {
                 let spec = self
                     .spec_of(&beds, 0, s)
                     .map_err(|e| ctx.error("sortings", format!("sorting {sigma}: {e}")))?;
-                if !pours {
+                if pours {
+                    // A pour is not made here, but its rewritten sizes are checked: a box must
+                    // hold the largest grain, D50·e^{3σ}.
+                    for (i, piece) in spec.pieces.iter().enumerate() {
+                        if let Some(pour) = piece.kind.pour() {
+                            pour.validate(&format!("pieces[{i}].kind.Poured"))
+                                .map_err(|e| {
+                                    ctx.error("sortings", format!("sorting {sigma}: {e}"))
+                                })?;
+                        }
+                    }
+                } else {
                     crate::poured::build(&spec, &beds.base).map_err(|e| {
                         ctx.error("sortings", format!("sorting {sigma}, seed 0: {e}"))
                     })?;

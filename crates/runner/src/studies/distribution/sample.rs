@@ -143,9 +143,11 @@ pub fn seeded(spec: &BedSpec, k: u32) -> BedSpec {
 
 /// The bed spec with sorting `sigma` (the standard deviation of ln d): every piece with a
 /// perturbed diameter gets `LogNormal(sigma)` about its nominal diameters inside the bounds
-/// written for it — bounds a layer needs to keep its spheres apart, so they stay — and every
-/// poured piece a log-normal of its distribution's median (D50) truncated at e^{±3σ} (a pour
-/// has no spacing to respect; ±3σ keeps 99.7 % of the untruncated draws). σ = 0 gives the
+/// written for it — bounds a layer needs to keep its spheres apart, so they stay (a `Uniform`
+/// whose bounds exclude the nominal diameter is then refused by the bed's validation, a
+/// log-normal being centred on it) — and every poured piece a log-normal of its
+/// distribution's median by number ([`entrain_bed::GrainSizes::median`]) truncated at e^{±3σ}
+/// (a pour has no spacing to respect; ±3σ keeps 99.7 % of the untruncated draws). σ = 0 gives the
 /// nominal diameters (the perturbation's diameter dropped; a pour of equal grains). An error
 /// when no piece has random diameters: the sorting would change nothing.
 pub fn sorted(spec: &BedSpec, sigma: f64) -> Result<BedSpec, String> {

@@ -448,6 +448,19 @@ fn bad_values_are_located_with_their_range() {
         ),
         (
             format!(
+                "Distribution((name: \"b\", bed: {PERTURBED}, sortings: Some([0.1, 0.1]), f_over_w: [2.0]))"
+            ),
+            "studies[0].sortings",
+            "once",
+        ),
+        (
+            // A written Uniform that leaves out the nominal 8 mm: the log-normal about it cannot.
+            "Distribution((name: \"b\", bed: Inline((pieces: [(kind: HexLayer(nx: 6, ny: 6, diameter: 0.008), perturb: Some((seed: 1, diameter: Some(Uniform(min: 0.006, max: 0.007)))))])), sortings: Some([0.1]), f_over_w: [2.0]))".to_string(),
+            "studies[0].sortings",
+            "must lie in [min, max]",
+        ),
+        (
+            format!(
                 "Distribution((name: \"b\", bed: {PERFECT}, sortings: Some([0.1]), f_over_w: [2.0]))"
             ),
             "studies[0].sortings",
@@ -490,7 +503,8 @@ fn quantiles_rank_infinity_last() {
 }
 
 /// What a sorting does to a spec: a perturbed layer keeps its bounds and gets `LogNormal(σ)`; a
-/// poured sieve gets a log-normal of its D50 (by mass, 4·2^0.4 mm on this curve) truncated at
+/// poured sieve gets a log-normal of its median by number (2.578 mm on this curve, the bed
+/// crate's test works it out by hand) truncated at
 /// e^{±3σ}; σ = 0 drops the perturbed diameter and pours equal grains; a piece without random
 /// diameters is left alone.
 #[test]
@@ -517,7 +531,21 @@ fn a_sorting_rewrites_the_random_pieces_only() {
             max: 0.010
         })
     );
-    let d50 = 0.004 * 2f64.powf(0.4);
+    let d50 = 0.0025782;
+    assert!(
+        (entrain_bed::GrainSizes::Sieve {
+            curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
+        }
+        .median()
+            / d50
+            - 1.0)
+            .abs()
+            < 2e-4
+    );
+    let d50 = entrain_bed::GrainSizes::Sieve {
+        curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
+    }
+    .median();
     match &s.pieces[2].kind {
         PieceKind::Poured {
             diameter:
@@ -551,5 +579,56 @@ fn a_sorting_rewrites_the_random_pieces_only() {
         sample::sorted(&plain, 0.1)
             .unwrap_err()
             .contains("no piece")
+    );
+}
+
+/// Normal and log-normal perturbations become the log-normal of the sorting with their bounds;
+/// the rows' keys carry the sorting only when the study has sortings, so a study written before
+/// sortings keeps its keys (and a resumed run its rows).
+#[test]
+fn sortings_rewrite_every_perturbation_and_leave_old_keys_alone() {
+    use entrain_bed::DiameterDistribution as D;
+    for written in [
+        "Normal(std: 0.0002, min: 0.0076, max: 0.0081)",
+        "LogNormal(sigma: 0.01, min: 0.0076, max: 0.0081)",
+    ] {
+        let spec = BedSpec::from_ron(
+            &format!(
+                "(pieces: [(kind: HexLayer(nx: 4, ny: 4, diameter: 0.008, gap: 0.0002), perturb: Some((seed: 1, diameter: Some({written}))))])"
+            ),
+            "t.ron",
+        )
+        .unwrap();
+        let s = sample::sorted(&spec, 0.05).unwrap();
+        assert_eq!(
+            s.pieces[0].perturb.as_ref().unwrap().diameter,
+            Some(D::LogNormal {
+                sigma: 0.05,
+                min: 0.0076,
+                max: 0.0081
+            }),
+            "{written}"
+        );
+    }
+    let d = dir("keys");
+    let without = scenario(
+        &d,
+        &format!("Distribution((name: \"k\", bed: {PERTURBED}, f_over_w: [2.0]))"),
+    )
+    .unwrap();
+    let with = scenario(
+        &d,
+        &format!(
+            "Distribution((name: \"k\", bed: {PERTURBED}, sortings: Some([0.0, 0.1]), f_over_w: [2.0]))"
+        ),
+    )
+    .unwrap();
+    assert_eq!(
+        spec_of(&without).summary_id((0, 0, 0, 0)).key,
+        "summary:ratio=1:crest:2"
+    );
+    assert_eq!(
+        spec_of(&with).summary_id((1, 0, 0, 0)).key,
+        "summary:sorting=0.1:ratio=1:crest:2"
     );
 }
