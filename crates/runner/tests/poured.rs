@@ -12,6 +12,21 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// Runs `loaded` into `out` (overwritten, quiet, 2 threads).
+fn run_into(loaded: &entrain_runner::scenario::Loaded, out: &Path) {
+    run(
+        loaded,
+        &RunOptions {
+            out: Some(out.to_path_buf()),
+            force: true,
+            quiet: true,
+            threads: 2,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+}
+
 #[test]
 fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
     let mut loaded = load(&root().join("scenarios/poured.ron")).unwrap();
@@ -24,17 +39,7 @@ fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
     loaded.scenario.outputs.plots = false;
     let out = std::env::temp_dir().join(format!("entrain-runner-poured-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    run(
-        &loaded,
-        &RunOptions {
-            out: Some(out.clone()),
-            force: true,
-            quiet: true,
-            threads: 2,
-            ..RunOptions::default()
-        },
-    )
-    .unwrap();
+    run_into(&loaded, &out);
     // One summary row per force, each over the pockets of both seeds.
     let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let rows: Vec<&str> = results
@@ -112,17 +117,7 @@ fn a_poured_bed_takes_the_sorting_asked_for() {
     }
     let loaded = load(&file).unwrap();
     let out = dir.join("out");
-    run(
-        &loaded,
-        &RunOptions {
-            out: Some(out.clone()),
-            force: true,
-            quiet: true,
-            threads: 2,
-            ..RunOptions::default()
-        },
-    )
-    .unwrap();
+    run_into(&loaded, &out);
     let summary = std::fs::read_to_string(out.join("distribution/s_summary.csv")).unwrap();
     let surface = |sorting: &str| -> f64 {
         let line = summary

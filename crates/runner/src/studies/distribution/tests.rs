@@ -531,21 +531,12 @@ fn a_sorting_rewrites_the_random_pieces_only() {
             max: 0.010
         })
     );
-    let d50 = 0.0025782;
-    assert!(
-        (entrain_bed::GrainSizes::Sieve {
-            curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
-        }
-        .median()
-            / d50
-            - 1.0)
-            .abs()
-            < 2e-4
-    );
-    let d50 = entrain_bed::GrainSizes::Sieve {
-        curve: vec![(0.002, 0.0), (0.004, 0.3), (0.008, 0.8), (0.016, 1.0)],
-    }
-    .median();
+    // The sieve's median by number, 2.578 mm (worked out by hand in the bed crate's test).
+    let d50 = match &spec.pieces[2].kind {
+        PieceKind::Poured { diameter, .. } => diameter.median(),
+        other => panic!("{other:?}"),
+    };
+    assert!((d50 / 0.0025782 - 1.0).abs() < 2e-4, "{d50}");
     match &s.pieces[2].kind {
         PieceKind::Poured {
             diameter:
