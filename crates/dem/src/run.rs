@@ -620,6 +620,28 @@ mod tests {
     use entrain_base::random::{SplitMix64, Stream};
     use glam::DVec3;
 
+    /// A `Follow` of `w` with unit mass and inertia and nothing judged: what the crest tests
+    /// need of it.
+    fn follow(w: &Watch, crest: f64) -> Follow<'_> {
+        Follow {
+            watch: w,
+            mass: 1.0,
+            inertia: 1.0,
+            crest: (crest.cos(), crest.sin()),
+            midpoints: vec![],
+            track_max: false,
+            peak: Peak::default(),
+            fall_margin: 0.0,
+            crest_side: crest_side(w),
+            judged: false,
+            energy_margin: 0.0,
+            targets: (f64::INFINITY, f64::INFINITY),
+            left_distance: None,
+            start: 0.0,
+            forcing_end: 0.0,
+        }
+    }
+
     /// The shortcuts of the run loop give the answers of the forms they stand for: the crest
     /// test without the angle (away from the crest) against `atan2(y, x) ≥ θ_c`, and `below`
     /// against `length() < limit`, on random points and on points within a few roundings of
@@ -648,23 +670,7 @@ mod tests {
                 theta_crest: crest,
                 ..watch.clone()
             };
-            let f = Follow {
-                watch: &w,
-                mass: 1.0,
-                inertia: 1.0,
-                crest: (crest.cos(), crest.sin()),
-                midpoints: vec![],
-                track_max: false,
-                peak: Peak::default(),
-                fall_margin: 0.0,
-                crest_side: crest_side(&w),
-                judged: false,
-                energy_margin: 0.0,
-                targets: (f64::INFINITY, f64::INFINITY),
-                left_distance: None,
-                start: 0.0,
-                forcing_end: 0.0,
-            };
+            let f = follow(&w, crest);
             for k in 0..20_000 {
                 let (x, y) = if k % 2 == 0 {
                     (u(), u())
@@ -732,23 +738,7 @@ mod tests {
                 pivot_radius: 1.0,
                 level_chain: false,
             };
-            let f = Follow {
-                watch: &w,
-                mass: 1.0,
-                inertia: 1.0,
-                crest: (crest.cos(), crest.sin()),
-                midpoints: vec![],
-                track_max: false,
-                peak: Peak::default(),
-                fall_margin: 0.0,
-                crest_side: crest_side(&w),
-                judged: false,
-                energy_margin: 0.0,
-                targets: (f64::INFINITY, f64::INFINITY),
-                left_distance: None,
-                start: 0.0,
-                forcing_end: 0.0,
-            };
+            let f = follow(&w, crest);
             for k in 0..2_000 {
                 let p = if k % 2 == 0 {
                     axis_point + 0.004 * DVec3::new(u(), u(), u())

@@ -14,7 +14,7 @@
 //! `cargo run --release -p entrain-benches --bin track -- runs` does all three and their ratios.
 
 use entrain_contact::ContactLaw;
-use entrain_dem::{ExternalForce, Recorders};
+use entrain_dem::Recorders;
 use entrain_runner::RunnerError;
 use entrain_runner::context::Context;
 use entrain_runner::dem::{DemScene, SceneUser, with_scene};
@@ -45,14 +45,7 @@ impl SceneUser for Mode<'_> {
             }
             "bare" | "none" => {
                 // The trial's engine as `DemScene::trial` makes it: the settled scene pushed.
-                let mut e = scene.engine.clone();
-                let start = e.time();
-                e.add_force(ExternalForce {
-                    body: 0,
-                    direction: scene.watch.flow,
-                    history: pulse.forcing()?,
-                    start,
-                });
+                let mut e = scene.pushed(&pulse)?;
                 let n = if self.what == "bare" { self.steps } else { 0 };
                 for _ in 0..n {
                     e.step()?;

@@ -198,15 +198,10 @@ impl<L: ContactLaw> DemScene<L> {
         stops
     }
 
-    /// One trial: `pulse` along the flow from the settled state, with `stops` and `record`.
-    pub fn trial(
-        &self,
-        pulse: &Pulse,
-        stops: Vec<Stop>,
-        record: Recorders,
-    ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
+    /// The settled scene's engine with `pulse` applied to the grain along the flow from now: what
+    /// a trial runs (without its friction watch).
+    pub fn pushed(&self, pulse: &Pulse) -> Result<DemEngine<L>, RunnerError> {
         let mut e = self.engine.clone();
-        e.track_friction(self.friction);
         let start = e.time();
         e.add_force(ExternalForce {
             body: 0,
@@ -214,6 +209,18 @@ impl<L: ContactLaw> DemScene<L> {
             history: pulse.forcing()?,
             start,
         });
+        Ok(e)
+    }
+
+    /// One trial: `pulse` along the flow from the settled state, with `stops` and `record`.
+    pub fn trial(
+        &self,
+        pulse: &Pulse,
+        stops: Vec<Stop>,
+        record: Recorders,
+    ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
+        let mut e = self.pushed(pulse)?;
+        e.track_friction(self.friction);
         let control = RunControl {
             duration: pulse.duration + self.max_time,
             stops,
