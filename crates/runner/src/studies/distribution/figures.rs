@@ -18,8 +18,8 @@ use crate::units::impulse_norm;
 
 /// Bins of the histograms.
 const BINS: usize = 30;
-/// Most curves in one figure: beyond, the figure keeps the first ones (sortings, ratios, then levels,
-/// then forces) so that it stays readable.
+/// Most curves in one figure: beyond, the figure keeps the first ones (sortings, ratios, then
+/// levels, then forces) so that it stays readable.
 const MAX_CURVES: usize = 12;
 
 /// How many figures the study writes (the DEM scatter only with a subsample).
@@ -221,9 +221,10 @@ fn cdf(title: &str, x: Axis, samples: &[(String, Vec<f64>)]) -> Figure {
     fig
 }
 
-/// The critical curve's band over the pockets: for each sorting, ratio and level, the median and the
-/// 10 and 90 % quantiles of the critical duration at each force, in Fig. 9's axes (T/t_ff, F/W)
-/// or Fig. 10's (T/t_ff, I/(W t_ff)); and the scenario pocket's exact curve for reference.
+/// The critical curve's band over the pockets: for each sorting, ratio and level, the median
+/// and the 10 and 90 % quantiles of the critical duration at each force, in Fig. 9's axes
+/// (T/t_ff, F/W) or Fig. 10's (T/t_ff, I/(W t_ff)); and the scenario pocket's exact curve for
+/// reference.
 fn band(spec: &DistributionSpec, ctx: &Context, ev: &Evaluated, impulse: bool) -> Figure {
     let y = if impulse {
         Axis::linear("normalised impulse Iₙₒᵣₘ = ∫F dt/(W t_ff)", "")

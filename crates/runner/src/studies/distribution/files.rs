@@ -149,8 +149,8 @@ pub fn rejected(spec: &DistributionSpec, ev: &Evaluated) -> String {
     s
 }
 
-/// Totals over every bed of one sorting and ratio: candidate triples and their rejections, pockets found,
-/// pockets × flows rejected by reason, and pockets × flows studied.
+/// Totals over every bed of one sorting and ratio: candidate triples and their rejections,
+/// pockets found, pockets × flows rejected by reason, and pockets × flows studied.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Totals {
     /// Candidate triples examined.

@@ -1,11 +1,12 @@
 //! The Distribution study: entrainment thresholds as distributions over the pockets of natural
 //! (perturbed, randomised, poured) beds. Over seeds of a bed × bed sortings × grain/bed
-//! diameter ratios × the pockets in a region × flow directions it gives, per pocket, the rolling geometry (θ0, R, m_mod, the
-//! pivot pair), the static threshold and the exact model's critical duration and impulse at
-//! each force F/W and level; pockets that cannot be studied are counted by reason; summary
-//! statistics per sorting, ratio, level and force; optionally the DEM on a seeded subsample of the
-//! pockets, searched from the exact prediction and compared point by point. `docs/beds.md`
-//! ("Natural beds") has the definitions and the outputs.
+//! diameter ratios × the pockets in a region × flow directions it gives, per pocket, the
+//! rolling geometry (θ0, R, m_mod, the pivot pair), the static threshold and the exact model's
+//! critical duration and impulse at each force F/W and level; pockets that cannot be studied
+//! are counted by reason; summary statistics per sorting, ratio, level and force; optionally
+//! the DEM on a seeded subsample of the pockets, searched from the exact prediction and
+//! compared point by point. `docs/beds.md` ("Natural beds") has the definitions and the
+//! outputs.
 
 mod figures;
 pub mod sample;
@@ -44,8 +45,8 @@ pub const RATIO_RANGE: (f64, f64) = (0.2, 5.0);
 pub const SORTING_RANGE: (f64, f64) = (0.0, 1.0);
 /// Most seeds of one study.
 pub const MAX_SEEDS: u32 = 10_000;
-/// Most pocket rows (pockets × flows × seeds × sortings × ratios) of one study, estimated from the first
-/// bed: ~200 bytes each in memory and in the pockets file.
+/// Most pocket rows (pockets × flows × seeds × sortings × ratios) of one study, estimated from
+/// the first bed: ~200 bytes each in memory and in the pockets file.
 pub const MAX_POCKET_ROWS: f64 = 2e7;
 /// Most DEM pockets of the subsample.
 pub const MAX_DEM_POCKETS: usize = 10_000;
@@ -77,8 +78,9 @@ pub struct DistributionSpec {
     /// For each σ, every piece with a perturbed diameter gets `LogNormal(sigma: σ)` about its
     /// nominal diameters, inside the bounds written for it (they keep a layer's spheres apart;
     /// the nominal diameter must lie inside them), and every poured piece gets a log-normal of
-    /// the same median by number, truncated at e^{±3σ}; σ = 0 is the nominal sizes. Pieces without random diameters are left as they
-    /// are. Default none: the bed as written, and no `sorting` in the rows' keys.
+    /// the same median by number, truncated at e^{±3σ}; σ = 0 is the nominal sizes. Pieces
+    /// without random diameters are left as they are. Default none: the bed as written, and no
+    /// `sorting` in the rows' keys.
     #[serde(default)]
     pub sortings: Option<Vec<f64>>,
     /// Grain diameter over the bed's mean fixed-sphere diameter (of the bed as written, seed 0,
@@ -103,8 +105,7 @@ pub struct DistributionSpec {
 #[serde(deny_unknown_fields)]
 pub struct DemSample {
     /// Pockets drawn (without replacement, from all pockets × flows × seeds × sortings × ratios
-    /// studied),
-    /// in [1, 10000]; all of them when there are fewer.
+    /// studied), in [1, 10000]; all of them when there are fewer.
     pub pockets: usize,
     /// Seed of the draw. Default 0.
     #[serde(default)]
@@ -480,7 +481,8 @@ impl StudySpec for DistributionSpec {
         };
         if self.sortings.is_some() {
             // Every sorting's bed of seed 0 is built here when it is cheap (no pour), so that a
-            // sorting whose sizes overlap a layer's spheres is refused before the run.
+            // sorted layer the bed builder refuses (its nominal diameter outside the bounds of a
+            // written `Uniform`) is refused before the run.
             let pours = beds
                 .spec
                 .pieces
