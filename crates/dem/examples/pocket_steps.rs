@@ -1,32 +1,39 @@
 //! Steps one grain resting in the central pocket of a 100 × 100 hexagonal layer (Table 1 law):
 //! a fixed workload for instruction counts of the step, e.g.
-//! `valgrind --tool=callgrind target/release/examples/pocket_steps 200000` (add `frictionless`
-//! or `quiet` — no energy account — after the step count to compare).
+//! `valgrind --tool=callgrind target/release/examples/pocket_steps 200000` (add `frictionless`,
+//! `quiet` — no energy account — or `guard` — its growth check alone, as a threshold search's
+//! trials keep it — after the step count to compare).
 
 use entrain_contact::{
     ContactLaw, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension,
 };
-use entrain_dem::{Engine, FixedSpheres, TimeStep};
+use entrain_dem::{EnergyMode, Engine, FixedSpheres, TimeStep};
 use glam::DVec3;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200_000);
     let normal = LinearNormal::new(1e8, 0.5, Tension::Allowed).expect("valid");
-    let quiet = args.iter().any(|a| a == "quiet");
+    let energy = if args.iter().any(|a| a == "quiet") {
+        EnergyMode::Off
+    } else if args.iter().any(|a| a == "guard") {
+        EnergyMode::Guard
+    } else {
+        EnergyMode::Account
+    };
     if args.iter().any(|a| a == "frictionless") {
-        run(Law::normal_only(normal), steps, quiet);
+        run(Law::normal_only(normal), steps, energy);
     } else {
         let law: LinearCoulomb = Law::new(
             normal,
             LinearTangential::new(1e8, 0.5, 0.5, true).expect("valid"),
             NoRolling,
         );
-        run(law, steps, quiet);
+        run(law, steps, energy);
     }
 }
 
-fn run<L: ContactLaw>(law: L, steps: usize, quiet: bool) {
+fn run<L: ContactLaw>(law: L, steps: usize, energy: EnergyMode) {
     let (d, n) = (0.008, 100);
     let (c, rest) = entrain_dem::scenes::hex_layer(n, d);
     let count = c.len();
@@ -38,7 +45,7 @@ fn run<L: ContactLaw>(law: L, steps: usize, quiet: bool) {
     );
     engine.add_sphere(rest, 0.5 * d, 7850.0);
     engine.run_for(1e-3).expect("stable");
-    engine.track_energy(!quiet);
+    engine.set_energy(energy);
     let t = std::time::Instant::now();
     for _ in 0..steps {
         engine.step().expect("stable");

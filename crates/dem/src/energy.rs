@@ -12,6 +12,25 @@ use crate::contacts::Contacts;
 /// Steps between two checks of the energy balance for growth.
 pub(crate) const ENERGY_CHECK_EVERY: u64 = 128;
 
+/// How much of the energy account a step keeps ([`crate::Engine::set_energy`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnergyMode {
+    /// The whole account: external work, dashpot and slip dissipation, the balance, and the
+    /// growth check on it (the default).
+    #[default]
+    Account,
+    /// The growth check alone, on the work of the external forces: dissipation is not summed, so
+    /// the check counts the energy created as the mechanical energy gained over the work put in —
+    /// short of the true amount by what was dissipated, never above it: a stable run never trips
+    /// it, an unstable mode (growing geometrically) past the same bound a few checks later. What
+    /// a run needs that reads no energy balance but must still stop when it blows up (the trials
+    /// of a threshold search): the contact laws then skip their dashpot and slip bookkeeping.
+    Guard,
+    /// Nothing: no account, no growth check (blow-ups still stop a run as non-finite states or
+    /// overlaps beyond 10 % of a radius).
+    Off,
+}
+
 /// Cumulative energy account of a run (J); see [`crate::Engine::energy_balance`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnergyAccount {
@@ -38,8 +57,12 @@ struct Origin {
 #[derive(Debug, Clone)]
 pub(crate) struct EnergyState {
     pub account: EnergyAccount,
-    /// Whether the account is kept; off, a step does none of its work.
+    /// Whether the whole account is kept (dissipation included); off, a step does none of its
+    /// work.
     pub track: bool,
+    /// Whether the external work is summed and the growth check runs (with `track`, or alone:
+    /// [`EnergyMode::Guard`]).
+    pub guard: bool,
     /// Per body, the last drift (dx, dφ): the loads of an evaluation work over half the drift
     /// before it and half the drift after.
     pub last_drift: Vec<(DVec3, DVec3)>,
@@ -51,6 +74,7 @@ impl Default for EnergyState {
         Self {
             account: EnergyAccount::default(),
             track: true,
+            guard: true,
             last_drift: vec![],
             origin: None,
         }
@@ -112,6 +136,15 @@ impl<L: ContactLaw> Mechanics<'_, L> {
 }
 
 impl EnergyState {
+    /// The mode the two switches make.
+    pub fn mode(&self) -> EnergyMode {
+        match (self.track, self.guard) {
+            (true, _) => EnergyMode::Account,
+            (false, true) => EnergyMode::Guard,
+            (false, false) => EnergyMode::Off,
+        }
+    }
+
     pub fn push_body(&mut self) {
         self.last_drift.push((DVec3::ZERO, DVec3::ZERO));
     }

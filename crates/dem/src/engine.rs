@@ -8,7 +8,7 @@ use crate::bed_contacts::BedContacts;
 use crate::bodies::Bodies;
 use crate::contacts::Contacts;
 use crate::control::{Scheme, StepLimit, TimeStep};
-use crate::energy::{EnergyAccount, EnergyState, Mechanics};
+use crate::energy::{EnergyAccount, EnergyMode, EnergyState, Mechanics};
 use crate::forcing::{ExternalForce, Forcing};
 use crate::friction::{FrictionState, FrictionUse};
 use crate::integrate::Integrator;
@@ -141,23 +141,53 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// Switches the energy account on or off (on by default); off, a step does none of its work.
+    /// The same as [`Engine::set_energy`] with [`EnergyMode::Account`] or [`EnergyMode::Off`].
     ///
     /// The growth check restarts from the state at the next check: work done while the account
     /// was off is in no balance, and must not read as energy created.
     pub fn track_energy(&mut self, on: bool) {
-        if on == self.energy.track {
+        self.set_energy(if on {
+            EnergyMode::Account
+        } else {
+            EnergyMode::Off
+        });
+    }
+
+    /// Chooses how much of the energy account a step keeps (the whole account by default);
+    /// the motion is the same in every mode. The growth check restarts from the state at the
+    /// next check, and [`Engine::energy`] keeps its sums from before: under
+    /// [`EnergyMode::Guard`] only `external_work` grows.
+    pub fn set_energy(&mut self, mode: EnergyMode) {
+        let now = self.energy.mode();
+        if mode == now {
             return;
         }
-        if on {
-            // Loads evaluated without the account lack their dashpot parts, and the last drifts
-            // are stale: evaluate afresh and start the trapezoid as at the start of a run.
-            self.energy.forget_drifts();
-            self.changed();
-        } else {
+        match mode {
+            EnergyMode::Account => {
+                // Loads evaluated without the account lack their dashpot parts, and the last
+                // drifts are stale (or, from the guard, fine but paired with those loads):
+                // evaluate afresh and start the trapezoid as at the start of a run.
+                self.energy.forget_drifts();
+                self.changed();
+            }
+            EnergyMode::Guard => {
+                // From off the last drifts are stale; from the account they are good, and the
+                // loads' dashpot parts are rewritten (to none) at the next evaluation.
+                if now == EnergyMode::Off {
+                    self.energy.forget_drifts();
+                }
+                self.energy.restart();
+            }
             // The loads stay good: switching off changes nothing in the motion.
-            self.energy.restart();
+            EnergyMode::Off => self.energy.restart(),
         }
-        self.energy.track = on;
+        self.energy.track = mode == EnergyMode::Account;
+        self.energy.guard = mode != EnergyMode::Off;
+    }
+
+    /// How much of the energy account a step keeps.
+    pub fn energy_mode(&self) -> EnergyMode {
+        self.energy.mode()
     }
 
     /// Watches the friction (off by default): from now on every step notes the largest

@@ -51,6 +51,7 @@ impl Integrator {
             gravity,
             verlet,
             track: energy.track,
+            work: energy.guard,
             orient: bodies.track_orientation,
         };
         let Bodies {
@@ -83,7 +84,7 @@ impl Integrator {
                 .zip(energy.last_drift.iter_mut());
             for (i, ((((p, v), w), q), last)) in lanes.enumerate() {
                 let work = kick.body(p, v, w, q, last, &load[i], inv_m[i], inv_i[i], external[i]);
-                if kick.track {
+                if kick.work {
                     account.viscous -= work.viscous;
                     account.external_work += work.external;
                 }
@@ -109,7 +110,7 @@ impl Integrator {
         });
         let account = &mut energy.account;
         for (i, work) in self.work.iter().enumerate() {
-            if kick.track {
+            if kick.work {
                 account.viscous -= work.viscous;
                 account.external_work += work.external;
             }
@@ -138,6 +139,7 @@ impl Integrator {
             gravity,
             verlet,
             track: energy.track,
+            work: energy.guard,
             orient: bodies.track_orientation,
         };
         let work = kick.body(
@@ -151,7 +153,7 @@ impl Integrator {
             bodies.inv_inertia[0],
             external,
         );
-        if kick.track {
+        if kick.work {
             energy.account.viscous -= work.viscous;
             energy.account.external_work += work.external;
         }
@@ -217,7 +219,10 @@ struct Kick {
     dt: f64,
     gravity: DVec3,
     verlet: bool,
+    /// Whether the dashpots' work is summed (the whole account).
     track: bool,
+    /// Whether the external forces' work is summed (the account or its growth check alone).
+    work: bool,
     orient: bool,
 }
 
@@ -246,7 +251,7 @@ impl Kick {
             *q = (*q + DQuat::from_xyzw(w.x, w.y, w.z, 0.0) * *q * (0.5 * dt)).normalize();
         }
         let mut work = DriftWork::default();
-        if self.track {
+        if self.work {
             let (mean, turn) = if self.verlet {
                 // The loads of the last evaluation act over half the drift before it and half
                 // after.
@@ -254,7 +259,9 @@ impl Kick {
             } else {
                 drift
             };
-            work.viscous = l.viscous_force.dot(mean) + l.viscous_torque.dot(turn);
+            if self.track {
+                work.viscous = l.viscous_force.dot(mean) + l.viscous_torque.dot(turn);
+            }
             work.external = external.dot(mean);
             *last = drift;
         }

@@ -56,7 +56,7 @@ use glam::DVec3;
 pub use control::{
     DEFAULT_SAFETY, Goal, Outcome, RunControl, Scheme, StepLimit, Stop, StopReason, TimeStep, Watch,
 };
-pub use energy::EnergyAccount;
+pub use energy::{EnergyAccount, EnergyMode};
 pub use engine::Engine;
 pub use forcing::ExternalForce;
 pub use friction::{ABOVE_ONE_SLACK, FrictionUse};

@@ -69,7 +69,7 @@ impl<L: ContactLaw> Engine<L> {
     #[inline(always)]
     fn finish_step(&mut self, dt: f64) -> Result<(), DemError> {
         self.steps += 1;
-        if self.energy.track && self.steps % ENERGY_CHECK_EVERY == 0 {
+        if self.energy.guard && self.steps % ENERGY_CHECK_EVERY == 0 {
             self.check_growth(dt)?;
         }
         Ok(())

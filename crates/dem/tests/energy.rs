@@ -5,7 +5,7 @@
 use entrain_contact::{
     ContactLaw, Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension,
 };
-use entrain_dem::{Engine, FixedSpheres, TimeStep};
+use entrain_dem::{EnergyMode, Engine, ExternalForce, FixedSpheres, TimeStep};
 use glam::DVec3;
 
 const G: DVec3 = DVec3::new(0.0, 0.0, -9.81);
@@ -192,4 +192,55 @@ fn symplectic_euler_is_first_order() {
     let p = slope(&dts, &errs);
     eprintln!("symplectic Euler: worst residual {errs:?}, slope {p:.2}");
     assert!((p - 1.0).abs() < 0.25, "slope {p}: {errs:?}");
+}
+
+#[test]
+fn every_energy_mode_gives_the_same_motion_and_the_guard_the_same_external_work() {
+    // The grain dropped into the pocket and pushed sideways (0.3 N for 2 ms, past slip) under
+    // the Table 1 law: what a threshold trial runs, in each mode. The modes differ only in the
+    // bookkeeping, so the motion must agree bit for bit; the guard sums the external work with
+    // the account's own arithmetic, so that must agree bit for bit too, while the dissipation
+    // it does not sum stays where it was.
+    let law: LinearCoulomb = Law::new(
+        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
+        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
+        NoRolling,
+    );
+    let make = |mode| {
+        // Landed (the drop takes 4.5 ms) and bounced to rest first.
+        let mut e = pocket(law, 2e-7);
+        e.run_for(20e-3).unwrap();
+        e.set_energy(mode);
+        assert_eq!(e.energy_mode(), mode);
+        e.add_force(ExternalForce {
+            body: 0,
+            direction: DVec3::X,
+            history: entrain_pivot::Forcing::rectangular(0.3, 2e-3).unwrap(),
+            start: e.time(),
+        });
+        e
+    };
+    let mut engines = [
+        make(EnergyMode::Account),
+        make(EnergyMode::Guard),
+        make(EnergyMode::Off),
+    ];
+    let before = engines[1].energy();
+    for _ in 0..10 {
+        for e in &mut engines {
+            e.run_for(4e-4).unwrap();
+        }
+        let [account, guard, off] = &engines;
+        for other in [guard, off] {
+            assert_eq!(account.position(0), other.position(0));
+            assert_eq!(account.velocity(0), other.velocity(0));
+            assert_eq!(account.angular_velocity(0), other.angular_velocity(0));
+        }
+        let (a, g) = (account.energy(), guard.energy());
+        assert_eq!(a.external_work.to_bits(), g.external_work.to_bits());
+        assert!(a.viscous > before.viscous, "{a:?} against {before:?}");
+        assert_eq!((g.viscous, g.slip), (before.viscous, before.slip));
+    }
+    let a = engines[0].energy();
+    assert!(a.external_work > 1e-5 && a.slip > before.slip, "{a:?}");
 }

@@ -5,7 +5,7 @@ use entrain_contact::params::{critical_dt_damped, critical_dt_tangential};
 use entrain_contact::{
     Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Plane, Tension,
 };
-use entrain_dem::{DemError, Engine, FixedSpheres, TimeStep, Wall};
+use entrain_dem::{DemError, EnergyMode, Engine, FixedSpheres, TimeStep, Wall};
 use glam::DVec3;
 
 const G: DVec3 = DVec3::new(0.0, 0.0, -9.81);
@@ -120,6 +120,41 @@ fn below_the_limit_is_stable_above_it_blows_up_with_an_error_not_nan() {
         }
         other => panic!("expected a blow-up error, got {other:?}"),
     }
+}
+
+#[test]
+fn the_growth_check_alone_stops_the_same_blow_up_a_few_checks_later() {
+    // 1.02 × the limit in the slip–spin mode: no overlap grows, so only the energy check can
+    // stop the run before the state overflows. The guard (external work only, no dissipation)
+    // must stop it too, no earlier than the whole account (it counts less energy as created)
+    // and within a few checks of it: the mode grows geometrically, so the dissipation the
+    // guard leaves out delays it by a fixed number of e-foldings, not by a fraction of the run.
+    let mu = 1e12;
+    let limit = on_plane(mu, 1e-7).stability_limit(1).dt;
+    let stopped_at = |mode| {
+        let mut e = on_plane(mu, 1.02 * limit);
+        e.set_energy(mode);
+        match run(&mut e, 400_000) {
+            Err(DemError::Unstable { what, .. }) => {
+                assert!(what.contains("energy growing"), "{mode:?}: {what}");
+                e.steps()
+            }
+            other => panic!("{mode:?}: expected the growth check to stop it, got {other:?}"),
+        }
+    };
+    let (account, guard) = (
+        stopped_at(EnergyMode::Account),
+        stopped_at(EnergyMode::Guard),
+    );
+    eprintln!("stopped after {account} steps (account), {guard} (guard)");
+    assert!(
+        guard >= account,
+        "the guard stopped first: {guard} < {account}"
+    );
+    // Measured: both stop at their second check (256 steps). The bound allows 20 more checks
+    // (2,560 steps) for the guard, so that a change in the check's rule that loosens it much
+    // fails here while one extra check of delay does not.
+    assert!(guard - account <= 20 * 128, "{account} against {guard}");
 }
 
 #[test]

@@ -5,8 +5,8 @@
 
 use entrain_contact::{ContactLaw, LawSpec, LawVisitor};
 use entrain_dem::{
-    Engine as DemEngine, ExternalForce, FixedSpheres, Goal, Outcome, Recorders, RunControl,
-    StepLimit, Stop, Wall, Watch,
+    EnergyMode, Engine as DemEngine, ExternalForce, FixedSpheres, Goal, Outcome, Recorders,
+    RunControl, StepLimit, Stop, Wall, Watch,
 };
 use entrain_pivot::Pivot;
 use glam::DVec3;
@@ -219,7 +219,28 @@ impl<L: ContactLaw> DemScene<L> {
         stops: Vec<Stop>,
         record: Recorders,
     ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
+        self.trial_with(pulse, stops, record, EnergyMode::Account)
+    }
+
+    /// A trial whose outcome only decides a response (λ reached, crest, pockets, the height
+    /// margin): no recorders, and the energy account cut to its growth check
+    /// ([`EnergyMode::Guard`]), as no balance is read — the same motion and outcome for 12 %
+    /// fewer instructions a step (`examples/pocket_steps.rs` with and without `guard`).
+    fn decide(&self, pulse: &Pulse, stops: Vec<Stop>) -> Result<Outcome, RunnerError> {
+        let (_, out) = self.trial_with(pulse, stops, Recorders::default(), EnergyMode::Guard)?;
+        Ok(out)
+    }
+
+    /// [`DemScene::trial`] keeping `energy` of the account.
+    fn trial_with(
+        &self,
+        pulse: &Pulse,
+        stops: Vec<Stop>,
+        record: Recorders,
+        energy: EnergyMode,
+    ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
         let mut e = self.pushed(pulse)?;
+        e.set_energy(energy);
         e.track_friction(self.friction);
         let control = RunControl {
             duration: pulse.duration + self.max_time,
@@ -242,7 +263,7 @@ impl<L: ContactLaw> Response for DemScene<L> {
             Some(level) => self.stops_for(level),
             None => vec![Stop::FallingBack, self.at_rest()],
         };
-        let (_, out) = self.trial(pulse, stops, Recorders::default())?;
+        let out = self.decide(pulse, stops)?;
         Ok(Answer {
             lambda: out.lambda_max,
             crossed: out.crest_time.is_some(),
@@ -267,7 +288,7 @@ impl<L: ContactLaw> Response for DemScene<L> {
     }
 
     fn probe(&self, pulse: &Pulse, level: &Level) -> Result<Trial, RunnerError> {
-        let (_, out) = self.trial(pulse, self.stops_for(level), Recorders::default())?;
+        let out = self.decide(pulse, self.stops_for(level))?;
         let answer = Answer {
             lambda: out.lambda_max,
             crossed: out.crest_time.is_some(),

@@ -5,13 +5,15 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use crate::RunnerError;
 use crate::figures;
 use crate::results::{ResultsFile, Row, csv_text, write_atomic};
 use crate::scenario::Loaded;
 use crate::shard::{Shard, ShardRecord};
 use crate::sink::{Sink, since};
-use crate::studies::EnergyHistory;
+use crate::studies::{EnergyHistory, Output};
 use crate::summary::{self, StudyWall};
 
 /// How to run.
@@ -173,9 +175,8 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
     let mut energies: Vec<EnergyHistory> = vec![];
     let mut walls = vec![];
     pool.install(|| -> Result<(), RunnerError> {
-        for study in &loaded.scenario.studies {
-            let t0 = Instant::now();
-            if sink.shard().is_some() {
+        if sink.shard().is_some() {
+            for study in &loaded.scenario.studies {
                 // A shard does its share of the units and moves on; the merge does the rest.
                 if study.spec().in_shards() {
                     match study.spec().run(&loaded.context, &sink) {
@@ -188,13 +189,33 @@ pub fn run(loaded: &Loaded, options: &RunOptions) -> Result<Summary, RunnerError
                     r.updated_s = crate::shard::now_s();
                     crate::shard::write_record(&out, r)?;
                 }
-                continue;
             }
-            let output = study.spec().run(&loaded.context, &sink)?;
+            return Ok(());
+        }
+        // The studies side by side on the pool, each spreading its units over it: a study of
+        // few long units (a Run study is one) no longer leaves a core idle while it runs, and
+        // the short studies fill the cores while the last long units of another finish
+        // (docs/performance.md measures it). Studies never read each other's results, and each
+        // unit's numbers are the same whichever thread runs it, so only the order in which rows
+        // reach the log of results.csv changes; the final file keeps study order.
+        let done: Vec<Result<(Output, f64), RunnerError>> = loaded
+            .scenario
+            .studies
+            .par_iter()
+            .with_max_len(1)
+            .map(|study| {
+                let t0 = Instant::now();
+                let output = study.spec().run(&loaded.context, &sink)?;
+                Ok((output, since(t0)))
+            })
+            .collect();
+        // The first study's failure in scenario order, whichever failed first in time.
+        for (study, result) in loaded.scenario.studies.iter().zip(done) {
+            let (output, wall_s) = result?;
             walls.push(StudyWall {
                 name: study.name().to_string(),
                 rows: output.rows.len(),
-                wall_s: since(t0),
+                wall_s,
             });
             rows.extend(output.rows);
             energies.extend(output.energies);

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::RunnerError;
@@ -25,6 +25,8 @@ pub struct Sink {
     files: Mutex<Vec<PathBuf>>,
     shard: Option<Shard>,
     done: AtomicUsize,
+    /// The studies' progress bars, one line each: studies run side by side.
+    bars: MultiProgress,
 }
 
 impl Sink {
@@ -38,6 +40,7 @@ impl Sink {
             files: Mutex::new(vec![]),
             shard: None,
             done: AtomicUsize::new(0),
+            bars: MultiProgress::with_draw_target(ProgressDrawTarget::stderr()),
         }
     }
 
@@ -84,9 +87,12 @@ impl Sink {
         self.files.lock().expect("not poisoned").extend(files);
     }
 
-    /// The files noted so far.
+    /// The files noted so far, sorted: studies run side by side, so the order they were noted
+    /// in changes from run to run.
     pub fn files(&self) -> Vec<PathBuf> {
-        self.files.lock().expect("not poisoned").clone()
+        let mut files = self.files.lock().expect("not poisoned").clone();
+        files.sort();
+        files
     }
 
     /// Runs `compute` for every unit in parallel and returns their rows in the units' order.
@@ -124,12 +130,15 @@ impl Sink {
             .sum();
         let count = mine.iter().filter(|m| **m).count();
         let progress = self.progress(study, total, count);
-        let rows: Result<Vec<Row>, RunnerError> = units
+        // The costliest units first (rows go back to the units' order below): one long unit
+        // started last keeps a core busy alone at the end of the study.
+        let mut order: Vec<usize> = (0..units.len()).filter(|&i| mine[i]).collect();
+        order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
+        let rows: Result<Vec<(usize, Row)>, RunnerError> = order
             .par_iter()
-            .zip(&weights)
-            .zip(&mine)
-            .filter(|(_, m)| **m)
-            .map(|((u, &w), _)| {
+            .with_max_len(1)
+            .map(|&i| {
+                let (u, w) = (&units[i], weights[i]);
                 let id = id(u);
                 let stored = self
                     .results
@@ -148,10 +157,15 @@ impl Sink {
                 };
                 self.done.fetch_add(1, Ordering::Relaxed);
                 progress.inc(w);
-                Ok(row)
+                Ok((i, row))
             })
             .collect();
+        let rows = rows.map(|mut rows| {
+            rows.sort_by_key(|(i, _)| *i);
+            rows.into_iter().map(|(_, row)| row).collect::<Vec<Row>>()
+        });
         progress.finish_and_clear();
+        self.bars.remove(&progress);
         match self.shard {
             Some(shard) => rows.and(Err(RunnerError::OutsideShard {
                 study: study.to_string(),
@@ -167,7 +181,7 @@ impl Sink {
         if self.quiet || units <= 3 || !std::io::stderr().is_terminal() {
             return ProgressBar::hidden();
         }
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        let bar = self.bars.add(ProgressBar::new(total));
         let style = ProgressStyle::with_template(
             "{prefix}: [{bar:30}] {percent:>3} % of the work, {elapsed} elapsed, ETA {eta}",
         )
