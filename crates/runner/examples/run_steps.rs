@@ -5,7 +5,8 @@
 //! - `run`: the Run study `fig11a_subcritical` as `studies/run.rs` configures it
 //!   ([`RunSpec::configure`]: trajectory and energy samples every 0.01 t_ff, contact events, the
 //!   watched grain, `until_rest`);
-//! - `threshold`: a threshold search's trial of that pulse, its stop conditions for λ = 0.27;
+//! - `threshold`: a threshold search's trial of that pulse, its stop conditions for λ = 0.27,
+//!   run as the search runs it ([`DemScene::decide`]: the energy account cut to its guard);
 //! - `none`: the scene settled and the pushed engine made, no step (the fixed costs).
 //!
 //! Prints the steps taken and why the run ended. Instructions per step are
@@ -14,7 +15,6 @@
 //! `cargo run --release -p entrain-benches --bin track -- runs` does all three and their ratios.
 
 use entrain_contact::ContactLaw;
-use entrain_dem::Recorders;
 use entrain_runner::RunnerError;
 use entrain_runner::context::Context;
 use entrain_runner::dem::{DemScene, SceneUser, with_scene};
@@ -41,7 +41,8 @@ impl SceneUser for Mode<'_> {
                 // A threshold search's scene keeps the scenario's longest run.
                 scene.max_time = self.ctx.units.duration(self.ctx.control.max_time_tff);
                 let stops = scene.stops_for(&Level::Lambda(0.27));
-                scene.trial(&pulse, stops, Recorders::default())?.1
+                // As the search runs it: no recorders, the energy account cut to its guard.
+                scene.decide(&pulse, stops)?
             }
             "bare" | "none" => {
                 // The trial's engine as `DemScene::trial` makes it: the settled scene pushed.

@@ -226,7 +226,7 @@ impl<L: ContactLaw> DemScene<L> {
     /// margin): no recorders, and the energy account cut to its growth check
     /// ([`EnergyMode::Guard`]), as no balance is read — the same motion and outcome for 12 %
     /// fewer instructions a step (`examples/pocket_steps.rs` with and without `guard`).
-    fn decide(&self, pulse: &Pulse, stops: Vec<Stop>) -> Result<Outcome, RunnerError> {
+    pub fn decide(&self, pulse: &Pulse, stops: Vec<Stop>) -> Result<Outcome, RunnerError> {
         let (_, out) = self.trial_with(pulse, stops, Recorders::default(), EnergyMode::Guard)?;
         Ok(out)
     }
