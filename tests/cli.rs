@@ -199,6 +199,67 @@ fn a_run_lists_every_file_and_summarises_itself() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `results.csv` of a run as its records, `wall_s` left out (the one column that is a clock).
+fn rows_without_wall(path: &Path) -> Vec<Vec<String>> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let wall = r.headers().unwrap().iter().position(|h| h == "wall_s");
+    r.records()
+        .map(|rec| {
+            rec.unwrap()
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != wall)
+                .map(|(_, v)| v.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn studies_run_side_by_side_give_the_rows_of_one_thread_in_study_order() {
+    // Three studies that run side by side on two threads (a Run study first, so that it is
+    // still running when the threshold study's rows come in) against the same on one thread:
+    // every row the same but its wall time, and the rows in the scenario's study order.
+    let dir = temp("side");
+    let s = scenario(&dir, |t| {
+        t.replace("vtk: true", "vtk: false").replace(
+            "    studies: [\n",
+            "    studies: [\n        Run((name: \"first_push\", f_over_w: 2.0, t_norm: 0.2, duration_tff: 10.0, until_rest: true)),\n",
+        )
+    });
+    let run = |threads: &str| {
+        let out_dir = dir.join(format!("out{threads}"));
+        let out = entrain(&[
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            threads,
+        ]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        rows_without_wall(&out_dir.join("results.csv"))
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert_eq!(one, two);
+    let studies: Vec<&str> = two.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(
+        studies,
+        [
+            "first_push",
+            "crest",
+            "crest",
+            "crest",
+            "crest",
+            "crest",
+            "crest",
+            "push"
+        ]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut files = vec![];
     for e in std::fs::read_dir(dir).unwrap() {

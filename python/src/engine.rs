@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use entrain_contact::{ContactLaw, LawVisitor, Plane};
-use entrain_dem::{DemError, Engine as DemEngine, ExternalForce, FixedSpheres, TimeStep, Wall};
+use entrain_dem::{
+    DemError, EnergyMode, Engine as DemEngine, ExternalForce, FixedSpheres, TimeStep, Wall,
+};
 use entrain_pivot::{Forcing, Series};
 use glam::DVec3;
 use numpy::ndarray::Array2;
@@ -85,6 +87,7 @@ trait Scene: Send + Sync {
     fn radius(&self, i: usize) -> f64;
     fn mass(&self, i: usize) -> f64;
     fn track_energy(&mut self, on: bool);
+    fn set_energy(&mut self, mode: EnergyMode);
     fn energy(&self) -> (f64, f64, f64, f64, f64, f64, f64);
     fn law_name(&self) -> String;
     fn fixed(&self) -> (Vec<DVec3>, Vec<f64>);
@@ -196,6 +199,9 @@ impl<L: ContactLaw> Scene for DemEngine<L> {
     }
     fn track_energy(&mut self, on: bool) {
         DemEngine::track_energy(self, on)
+    }
+    fn set_energy(&mut self, mode: EnergyMode) {
+        DemEngine::set_energy(self, mode)
     }
     fn energy(&self) -> (f64, f64, f64, f64, f64, f64, f64) {
         let (kt, kr, pot, stored) = self.energy_parts();
@@ -689,9 +695,33 @@ impl Engine {
         self.scene.track_energy(on);
     }
 
+    /// How much of the energy account a step keeps from now on: ``"account"`` (what
+    /// ``track_energy(True)`` keeps: external work, dashpot and slip losses, and the check that
+    /// stops a run whose energy grows), ``"guard"`` (the external work and that check alone —
+    /// what a threshold search's trials keep: a blow-up still stops the run, for a few per cent
+    /// over ``"off"``) or ``"off"`` (the default here). The motion is the same in every mode.
+    fn set_energy(&mut self, py: Python<'_>, mode: &str) -> PyResult<()> {
+        let mode = match mode {
+            "account" => EnergyMode::Account,
+            "guard" => EnergyMode::Guard,
+            "off" => EnergyMode::Off,
+            other => {
+                return Err(errors::parameter(
+                    py,
+                    "mode",
+                    None,
+                    &format!("{other:?}: must be \"account\", \"guard\" or \"off\""),
+                ));
+            }
+        };
+        self.scene.set_energy(mode);
+        Ok(())
+    }
+
     /// The energies (J): ``kinetic`` (translational), ``rotational``, ``potential``
     /// (−m g·x), ``stored`` (in contacts), and, while the account is kept, the cumulative
-    /// ``external_work``, ``viscous`` and ``slip`` losses (0 while it is not kept).
+    /// ``external_work``, ``viscous`` and ``slip`` losses (0 while it is not kept; under
+    /// ``set_energy("guard")`` only ``external_work`` grows).
     fn energies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let (kt, kr, pot, stored, work, viscous, slip) = self.scene.energy();
         let d = PyDict::new(py);

@@ -76,6 +76,30 @@ def test_the_papers_pocket_against_the_rolling_model():
     assert settled.time == pytest.approx(0.002, rel=1e-3)
 
 
+def test_energy_modes_keep_the_motion_and_the_guard_keeps_the_work():
+    """The settled pocket pushed past slip in each energy mode: the modes differ only in the
+    bookkeeping, so positions agree bit for bit, and the guard's external work is the account's
+    (the same arithmetic), while its losses stay where they were."""
+    pivot = entrain.Pivot.from_scenario(SCENARIOS / "paper.ron")
+    settled = entrain.Engine.from_scenario(SCENARIOS / "paper.ron")
+    runs = {}
+    for mode in ("account", "guard", "off"):
+        e = settled.copy()
+        e.set_energy(mode)
+        e.add_pulse(0, pivot.downstream, 4.0 * pivot.weight, 0.05 * pivot.t_ff)
+        e.run_for(0.3 * pivot.t_ff)
+        runs[mode] = (e.positions.copy(), e.energies())
+    for mode in ("guard", "off"):
+        np.testing.assert_array_equal(runs[mode][0], runs["account"][0])
+    account, guard, before = runs["account"][1], runs["guard"][1], settled.energies()
+    assert guard["external_work"] == account["external_work"] > 0
+    assert account["viscous"] > before["viscous"]
+    assert (guard["viscous"], guard["slip"]) == (before["viscous"], before["slip"])
+    with pytest.raises(entrain.ParameterError) as err:
+        settled.set_energy("some")
+    assert "account" in str(err.value) and err.value.parameter == "mode"
+
+
 def test_bad_arguments_are_errors_not_crashes():
     e = entrain.Engine(entrain.Law.linear(K, damping_ratio=0.5))
     with pytest.raises(entrain.ParameterError):

@@ -37,7 +37,7 @@ pub struct Scenario {
     /// How the DEM runs.
     #[serde(default)]
     pub control: Control,
-    /// The studies, run in order.
+    /// The studies: run side by side on the thread pool, their rows written in this order.
     pub studies: Vec<Study>,
     /// What to write.
     #[serde(default)]
