@@ -156,14 +156,7 @@ fn a_run_lists_every_file_and_summarises_itself() {
     let dir = temp("run");
     let s = scenario(&dir, |t| t.replace("vtk: true", "vtk: false"));
     let out_dir = dir.join("out");
-    let out = entrain(&[
-        "run",
-        s.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = run_quiet(&s, &out_dir, &[]);
     let listed: Vec<PathBuf> = text(&out.stdout)
         .lines()
         .skip(1)
@@ -199,6 +192,21 @@ fn a_run_lists_every_file_and_summarises_itself() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `entrain run SCENARIO --out OUT --quiet` with `extra` arguments, which must succeed.
+fn run_quiet(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let done = entrain(&args);
+    assert!(done.status.success(), "{}", text(&done.stderr));
+    done
+}
+
 /// `results.csv` of a run as its records, `wall_s` left out (the one column that is a clock).
 fn rows_without_wall(path: &Path) -> Vec<Vec<String>> {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -229,16 +237,7 @@ fn studies_run_side_by_side_give_the_rows_of_one_thread_in_study_order() {
     });
     let run = |threads: &str| {
         let out_dir = dir.join(format!("out{threads}"));
-        let out = entrain(&[
-            "run",
-            s.to_str().unwrap(),
-            "--out",
-            out_dir.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            threads,
-        ]);
-        assert!(out.status.success(), "{}", text(&out.stderr));
+        run_quiet(&s, &out_dir, &["--threads", threads]);
         rows_without_wall(&out_dir.join("results.csv"))
     };
     let (one, two) = (run("1"), run("2"));

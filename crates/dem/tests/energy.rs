@@ -26,6 +26,15 @@ fn pocket<L: ContactLaw>(law: L, dt: f64) -> Engine<L> {
     e
 }
 
+/// The paper's Table 1 law: k_n = k_s = 10⁸ N/m, β = 0.5 on both axes, μ = 0.5.
+fn table1() -> LinearCoulomb {
+    Law::new(
+        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
+        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
+        NoRolling,
+    )
+}
+
 fn slope(dts: &[f64], errs: &[f64]) -> f64 {
     let n = dts.len() as f64;
     let (xs, ys): (Vec<f64>, Vec<f64>) =
@@ -108,11 +117,7 @@ fn table1_energy_balance_closes_to_second_order() {
     // The full Table 1 law: normal and shear dashpots (trapezoid work) and Coulomb slip (exact per
     // step) — the balance closes to second order. Measured 3.3e-3, 6.9e-4, 1.6e-4 of the drop
     // energy at dt = 0.4, 0.2, 0.1 µs (slope 2.2).
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
-        NoRolling,
-    );
+    let law = table1();
     let dts = [4e-7, 2e-7, 1e-7];
     let (p, errs) = convergence(law, &dts, 0.01);
     assert!(p > 1.8, "slope {p}: {errs:?}");
@@ -201,11 +206,7 @@ fn every_energy_mode_gives_the_same_motion_and_the_guard_the_same_external_work(
     // bookkeeping, so the motion must agree bit for bit; the guard sums the external work with
     // the account's own arithmetic, so that must agree bit for bit too, while the dissipation
     // it does not sum stays where it was.
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
-        NoRolling,
-    );
+    let law = table1();
     let make = |mode| {
         // Landed (the drop takes 4.5 ms) and bounced to rest first.
         let mut e = pocket(law, 2e-7);
