@@ -190,22 +190,27 @@ impl Integrator {
             ..
         } = bodies;
         let (load, inv_m, inv_i) = (&*load, &*inv_mass, &*inv_inertia);
-        let half = |i: usize, v: &mut DVec3, w: &mut DVec3| {
-            let l = &load[i];
-            *v += 0.5 * dt * (l.force * inv_m[i] + gravity);
-            *w += 0.5 * dt * l.torque * inv_i[i];
-        };
+        // A function, not a closure shared by both branches: the compiler kept such a closure
+        // out of line, a call per body that made the closing kick cost ~63 instructions a body
+        // instead of ~20 (`examples/settle_steps.rs` under callgrind, one thread).
+        #[inline(always)]
+        fn half(v: &mut DVec3, w: &mut DVec3, l: &Load, inv_m: f64, inv_i: f64, g: DVec3, dt: f64) {
+            *v += 0.5 * dt * (l.force * inv_m + g);
+            *w += 0.5 * dt * l.torque * inv_i;
+        }
         if parallel::parallel(n) {
             parallel::for_each(n, 512, (velocity, angular_velocity), |i, (v, w)| {
-                half(i, v, w)
+                half(v, w, &load[i], inv_m[i], inv_i[i], gravity, dt)
             });
         } else {
-            for (i, (v, w)) in velocity
+            let lanes = velocity
                 .iter_mut()
                 .zip(angular_velocity.iter_mut())
-                .enumerate()
-            {
-                half(i, v, w);
+                .zip(load)
+                .zip(inv_m)
+                .zip(inv_i);
+            for ((((v, w), l), &m), &i) in lanes {
+                half(v, w, l, m, i, gravity, dt);
             }
         }
     }
