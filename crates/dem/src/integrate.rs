@@ -76,14 +76,16 @@ impl Integrator {
             // as below; the first body left non-finite is the one named.
             let account = &mut energy.account;
             let mut failed = None;
+            // Every input zipped in, so that no index is bounds-checked in the loop.
             let lanes = position
                 .iter_mut()
                 .zip(velocity.iter_mut())
                 .zip(angular_velocity.iter_mut())
                 .zip(orientation.iter_mut())
-                .zip(energy.last_drift.iter_mut());
-            for (i, ((((p, v), w), q), last)) in lanes.enumerate() {
-                let work = kick.body(p, v, w, q, last, &load[i], inv_m[i], inv_i[i], external[i]);
+                .zip(energy.last_drift.iter_mut())
+                .zip(load.iter().zip(inv_m).zip(inv_i).zip(external));
+            for (i, (((((p, v), w), q), last), (((l, &m), &ii), &f))) in lanes.enumerate() {
+                let work = kick.body(p, v, w, q, last, l, m, ii, f);
                 if kick.work {
                     account.viscous -= work.viscous;
                     account.external_work += work.external;
