@@ -57,12 +57,8 @@ struct Origin {
 #[derive(Debug, Clone)]
 pub(crate) struct EnergyState {
     pub account: EnergyAccount,
-    /// Whether the whole account is kept (dissipation included); off, a step does none of its
-    /// work.
-    pub track: bool,
-    /// Whether the external work is summed and the growth check runs (with `track`, or alone:
-    /// [`EnergyMode::Guard`]).
-    pub guard: bool,
+    /// How much of the account is kept; off, a step does none of its work.
+    pub mode: EnergyMode,
     /// Per body, the last drift (dx, dφ): the loads of an evaluation work over half the drift
     /// before it and half the drift after.
     pub last_drift: Vec<(DVec3, DVec3)>,
@@ -73,8 +69,7 @@ impl Default for EnergyState {
     fn default() -> Self {
         Self {
             account: EnergyAccount::default(),
-            track: true,
-            guard: true,
+            mode: EnergyMode::Account,
             last_drift: vec![],
             origin: None,
         }
@@ -136,13 +131,17 @@ impl<L: ContactLaw> Mechanics<'_, L> {
 }
 
 impl EnergyState {
-    /// The mode the two switches make.
-    pub fn mode(&self) -> EnergyMode {
-        match (self.track, self.guard) {
-            (true, _) => EnergyMode::Account,
-            (false, true) => EnergyMode::Guard,
-            (false, false) => EnergyMode::Off,
-        }
+    /// Whether the whole account is kept, dissipation included.
+    #[inline(always)]
+    pub fn track(&self) -> bool {
+        self.mode == EnergyMode::Account
+    }
+
+    /// Whether the external work is summed and the growth check runs (under the whole account,
+    /// or alone: [`EnergyMode::Guard`]).
+    #[inline(always)]
+    pub fn guard(&self) -> bool {
+        self.mode != EnergyMode::Off
     }
 
     pub fn push_body(&mut self) {

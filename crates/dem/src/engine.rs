@@ -158,7 +158,7 @@ impl<L: ContactLaw> Engine<L> {
     /// next check, and [`Engine::energy`] keeps its sums from before: under
     /// [`EnergyMode::Guard`] only `external_work` grows.
     pub fn set_energy(&mut self, mode: EnergyMode) {
-        let now = self.energy.mode();
+        let now = self.energy.mode;
         if mode == now {
             return;
         }
@@ -181,13 +181,12 @@ impl<L: ContactLaw> Engine<L> {
             // The loads stay good: switching off changes nothing in the motion.
             EnergyMode::Off => self.energy.restart(),
         }
-        self.energy.track = mode == EnergyMode::Account;
-        self.energy.guard = mode != EnergyMode::Off;
+        self.energy.mode = mode;
     }
 
     /// How much of the energy account a step keeps.
     pub fn energy_mode(&self) -> EnergyMode {
-        self.energy.mode()
+        self.energy.mode
     }
 
     /// Watches the friction (off by default): from now on every step notes the largest

@@ -50,8 +50,8 @@ impl Integrator {
             dt,
             gravity,
             verlet,
-            track: energy.track,
-            work: energy.guard,
+            track: energy.track(),
+            work: energy.guard(),
             orient: bodies.track_orientation,
         };
         let Bodies {
@@ -140,8 +140,8 @@ impl Integrator {
             dt,
             gravity,
             verlet,
-            track: energy.track,
-            work: energy.guard,
+            track: energy.track(),
+            work: energy.guard(),
             orient: bodies.track_orientation,
         };
         let work = kick.body(
@@ -174,9 +174,23 @@ impl Integrator {
     /// [`Integrator::closing_kick`] of a scene of one body.
     #[inline(always)]
     pub fn closing_kick_one(&self, bodies: &mut Bodies, gravity: DVec3, dt: f64) {
-        let l = &bodies.load[0];
-        bodies.velocity[0] += 0.5 * dt * (l.force * bodies.inv_mass[0] + gravity);
-        bodies.angular_velocity[0] += 0.5 * dt * l.torque * bodies.inv_inertia[0];
+        let Bodies {
+            velocity,
+            angular_velocity,
+            inv_mass,
+            inv_inertia,
+            load,
+            ..
+        } = bodies;
+        half_kick(
+            &mut velocity[0],
+            &mut angular_velocity[0],
+            &load[0],
+            inv_mass[0],
+            inv_inertia[0],
+            gravity,
+            dt,
+        );
     }
 
     /// Velocity Verlet's closing half kick, with the loads just evaluated.
@@ -192,17 +206,9 @@ impl Integrator {
             ..
         } = bodies;
         let (load, inv_m, inv_i) = (&*load, &*inv_mass, &*inv_inertia);
-        // A function, not a closure shared by both branches: the compiler kept such a closure
-        // out of line, a call per body that made the closing kick cost ~63 instructions a body
-        // instead of ~20 (`examples/settle_steps.rs` under callgrind, one thread).
-        #[inline(always)]
-        fn half(v: &mut DVec3, w: &mut DVec3, l: &Load, inv_m: f64, inv_i: f64, g: DVec3, dt: f64) {
-            *v += 0.5 * dt * (l.force * inv_m + g);
-            *w += 0.5 * dt * l.torque * inv_i;
-        }
         if parallel::parallel(n) {
             parallel::for_each(n, 512, (velocity, angular_velocity), |i, (v, w)| {
-                half(v, w, &load[i], inv_m[i], inv_i[i], gravity, dt)
+                half_kick(v, w, &load[i], inv_m[i], inv_i[i], gravity, dt)
             });
         } else {
             let lanes = velocity
@@ -212,10 +218,20 @@ impl Integrator {
                 .zip(inv_m)
                 .zip(inv_i);
             for ((((v, w), l), &m), &i) in lanes {
-                half(v, w, l, m, i, gravity, dt);
+                half_kick(v, w, l, m, i, gravity, dt);
             }
         }
     }
+}
+
+/// Velocity Verlet's closing half kick of one body. A function, not a closure shared by the
+/// serial and the parallel branch: the compiler kept such a closure out of line, a call per body
+/// that made the closing kick cost ~63 instructions a body instead of ~20
+/// (`examples/settle_steps.rs` under callgrind, one thread).
+#[inline(always)]
+fn half_kick(v: &mut DVec3, w: &mut DVec3, l: &Load, inv_m: f64, inv_i: f64, g: DVec3, dt: f64) {
+    *v += 0.5 * dt * (l.force * inv_m + g);
+    *w += 0.5 * dt * l.torque * inv_i;
 }
 
 /// What every body's kick and drift share.

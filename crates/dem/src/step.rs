@@ -69,7 +69,7 @@ impl<L: ContactLaw> Engine<L> {
     #[inline(always)]
     fn finish_step(&mut self, dt: f64) -> Result<(), DemError> {
         self.steps += 1;
-        if self.energy.guard && self.steps % ENERGY_CHECK_EVERY == 0 {
+        if self.energy.guard() && self.steps % ENERGY_CHECK_EVERY == 0 {
             self.check_growth(dt)?;
         }
         Ok(())
@@ -95,7 +95,7 @@ impl<L: ContactLaw> Engine<L> {
     /// it feeds covers only the half step ahead.
     fn evaluate(&mut self, fresh: bool, dt: f64) -> Result<(), DemError> {
         let advance = if fresh { 0.0 } else { dt };
-        let track = self.energy.track;
+        let track = self.energy.track();
         let clock = (self.time, dt, advance);
         let switches = (track, self.friction.track);
         self.contacts

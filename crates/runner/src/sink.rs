@@ -130,15 +130,12 @@ impl Sink {
             .sum();
         let count = mine.iter().filter(|m| **m).count();
         let progress = self.progress(study, total, count);
-        // The costliest units first (rows go back to the units' order below): one long unit
-        // started last keeps a core busy alone at the end of the study.
-        let mut order: Vec<usize> = (0..units.len()).filter(|&i| mine[i]).collect();
-        order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
-        let rows: Result<Vec<(usize, Row)>, RunnerError> = order
+        let rows: Result<Vec<Row>, RunnerError> = units
             .par_iter()
-            .with_max_len(1)
-            .map(|&i| {
-                let (u, w) = (&units[i], weights[i]);
+            .zip(&weights)
+            .zip(&mine)
+            .filter(|(_, m)| **m)
+            .map(|((u, &w), _)| {
                 let id = id(u);
                 let stored = self
                     .results
@@ -157,13 +154,9 @@ impl Sink {
                 };
                 self.done.fetch_add(1, Ordering::Relaxed);
                 progress.inc(w);
-                Ok((i, row))
+                Ok(row)
             })
             .collect();
-        let rows = rows.map(|mut rows| {
-            rows.sort_by_key(|(i, _)| *i);
-            rows.into_iter().map(|(_, row)| row).collect::<Vec<Row>>()
-        });
         progress.finish_and_clear();
         self.bars.remove(&progress);
         match self.shard {
