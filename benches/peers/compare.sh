@@ -13,11 +13,12 @@
 #   pile1, pile2        the same grains as a settled, dense pile at rest, 2,000 steps
 #   big1                10⁵ grains after 3,000 steps, 500 steps, 1 thread / 1 process
 # entrain runs with the law LAMMPS has (spring and dashpot capped together at μ|F_n|,
-# `Sliding::CapSum` + `CapNormal::Total`). Scenes are written once into $PEER_DIR (default
-# target/peers) by `peer data` / `peer grain`. Each line gives wall time and CPU time (entrain:
-# its threads' run time from /proc; LAMMPS: its loop time × its "CPU use"); the summary takes
-# each case's smallest wall time over the repeats and the ratio LAMMPS / entrain (> 1: entrain is
-# faster). README.md beside this script says what differs between the two scenes.
+# `Sliding::CapSum` + `CapNormal::Total`) and, as LAMMPS, no energy account. Scenes are written
+# once into $PEER_DIR (default target/peers) by `peer data` / `peer grain`. Each line gives wall
+# time and CPU time (entrain: its threads' run time from /proc; LAMMPS: its loop time × its "CPU
+# use"); the summary takes each case's smallest wall time over the repeats and the ratio
+# LAMMPS / entrain (> 1: entrain is faster). README.md beside this script says what differs
+# between the two scenes.
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
 repeats=${1:-3}

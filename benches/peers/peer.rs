@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! peer data settle10k|pile10k|settle100k FILE   # the scene → a LAMMPS data file FILE and FILE.vars
-//! peer run FILE STEPS THREADS [default]          # this engine from FILE: ns per mobile particle-step
+//! peer run FILE STEPS THREADS [default] [account] # this engine from FILE: ns per mobile particle-step
 //! peer grain NxN STEPS                            # one grain in the paper's pocket on an N × N bed
 //! ```
 //!
@@ -12,7 +12,8 @@
 //! warm-up: early collisions), `pile10k` the same settled into a dense pile at rest, `settle100k`
 //! the scene at 10⁵ grains after 3,000 steps. `run` uses the law LAMMPS has (spring and dashpot
 //! capped together at μ|F_n|, `Sliding::CapSum` with `CapNormal::Total`), or with `default` the
-//! benchmark's own (PFC's full dashpot).
+//! benchmark's own (PFC's full dashpot); with the energy account off, as LAMMPS keeps none, or
+//! with `account` kept whole (as a Run study keeps it).
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -23,7 +24,7 @@ use entrain::contact::{
     Tension,
 };
 use entrain::dem::scenes::{settling_box, settling_law};
-use entrain::dem::{Engine, FixedSpheres, TimeStep, Wall};
+use entrain::dem::{EnergyMode, Engine, FixedSpheres, TimeStep, Wall};
 
 /// The grains' density (kg/m³), `scenes::settling_box`'s.
 const DENSITY: f64 = 2650.0;
@@ -347,12 +348,20 @@ fn main() {
         Some("run") => {
             let steps: usize = args[2].parse().expect("steps");
             let threads: usize = args[3].parse().expect("threads");
-            let default = args.get(4).is_some_and(|a| a == "default");
+            let default = args[4..].iter().any(|a| a == "default");
+            // LAMMPS keeps no energy account, so by default neither does this engine here
+            // (`account` keeps the whole one, as a Run study does).
+            let account = args[4..].iter().any(|a| a == "account");
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .expect("a pool");
             let mut e = read_data(&args[1], default);
+            e.set_energy(if account {
+                EnergyMode::Account
+            } else {
+                EnergyMode::Off
+            });
             pool.install(|| {
                 // The first step builds the lists: not timed (LAMMPS's setup is not either).
                 e.step().expect("stable");
@@ -364,11 +373,16 @@ fn main() {
                 let per = (steps * e.len()) as f64;
                 println!(
                     "entrain: {} mobile grains, {threads} thread(s), {steps} steps in {s:.3} s \
-                     ({cpu:.3} s CPU): {:.1} ns per mobile particle-step ({:.1} ns CPU){}",
+                     ({cpu:.3} s CPU): {:.1} ns per mobile particle-step ({:.1} ns CPU){}{}",
                     e.len(),
                     1e9 * s / per,
                     1e9 * cpu / per,
-                    if default { " (PFC's full dashpot)" } else { "" }
+                    if default { " (PFC's full dashpot)" } else { "" },
+                    if account {
+                        " (energy account kept)"
+                    } else {
+                        ""
+                    }
                 );
                 let bed: usize = (0..e.len()).map(|i| e.contacts_with_history(i)).sum();
                 eprintln!(
@@ -381,7 +395,7 @@ fn main() {
         Some("grain") => grain(&args[1], args[2].parse().expect("steps")),
         _ => {
             eprintln!(
-                "usage: peer data SCENE FILE | run FILE STEPS THREADS [default] | grain NxN STEPS"
+                "usage: peer data SCENE FILE | run FILE STEPS THREADS [default] [account] | grain NxN STEPS"
             );
             std::process::exit(2);
         }

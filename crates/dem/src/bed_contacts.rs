@@ -248,15 +248,31 @@ fn each_body<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
 ) -> Result<(), DemError> {
     let n = lists.len();
     if !parallel::parallel(n) {
-        // On the calling thread, a plain loop: the first failure is the lowest body's.
-        for (i, (c, l)) in lists.iter_mut().zip(load.iter_mut()).enumerate() {
-            body_against_bed::<L, TRACK, FRICTION>(scene, i, &kin.body(i), c, l)?;
-        }
-        return Ok(());
+        // On the calling thread, the loop itself: through the pieces' closure the lone grain's
+        // step took 35 instructions more (`examples/pocket_steps.rs` under callgrind).
+        return bodies_from::<L, TRACK, FRICTION>(scene, 0, lists, kin, load);
     }
-    parallel::try_for_each(n, 64, (lists, load), |i, (c, l)| {
-        body_against_bed::<L, TRACK, FRICTION>(scene, i, &kin.body(i), c, l)
+    // In pieces of bodies, each the same loop: a piece's first failure is its lowest body's.
+    parallel::try_for_pieces(n, 64, (lists, load), |start, (lists, load)| {
+        bodies_from::<L, TRACK, FRICTION>(scene, start, lists, kin, load)
     })
+}
+
+/// Bodies `start..` (as many as `lists` has) against the bed and the walls, in order; stops at
+/// the first that fails.
+#[inline(always)]
+fn bodies_from<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
+    scene: &Scene<'_, L>,
+    start: usize,
+    lists: &mut [BodyContacts<L::State>],
+    kin: &Kin<'_>,
+    load: &mut [Load],
+) -> Result<(), DemError> {
+    for (k, (c, l)) in lists.iter_mut().zip(load.iter_mut()).enumerate() {
+        let i = start + k;
+        body_against_bed::<L, TRACK, FRICTION>(scene, i, &kin.body(i), c, l)?;
+    }
+    Ok(())
 }
 
 /// Makes a body's candidate list afresh from the static grid, carrying the histories of the

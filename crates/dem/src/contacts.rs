@@ -137,7 +137,7 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         )?;
         if n >= 2 {
             self.pairs
-                .evaluate(law, &kin, load, clock, self.skin, friction, events)?;
+                .evaluate(law, &kin, load, clock, self.skin, (track, friction), events)?;
         }
         Ok(())
     }

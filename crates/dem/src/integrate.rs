@@ -98,18 +98,34 @@ impl Integrator {
         }
         self.work.resize(n, DriftWork::default());
         let lanes = (
-            position,
-            velocity,
-            angular_velocity,
-            orientation,
-            &mut energy.last_drift,
-            &mut self.work,
+            (
+                &mut position[..],
+                &mut velocity[..],
+                &mut angular_velocity[..],
+                &mut orientation[..],
+            ),
+            (&mut energy.last_drift[..], &mut self.work[..]),
+            (&load[..], &inv_m[..], &inv_i[..], external),
         );
-        // One body's kick and drift, and the work its loads did over the drift (summed after,
+        // Each body's kick and drift, and the work its loads did over the drift (summed after,
         // in body order, so any thread count gives the same account).
-        parallel::for_each(n, 256, lanes, |i, (p, v, w, q, last, work)| {
-            *work = kick.body(p, v, w, q, last, &load[i], inv_m[i], inv_i[i], external[i]);
-        });
+        parallel::for_pieces(
+            n,
+            256,
+            lanes,
+            |_, ((p, v, w, q), (last, work), (l, m, ii, f))| {
+                let lanes = p
+                    .iter_mut()
+                    .zip(v.iter_mut())
+                    .zip(w.iter_mut())
+                    .zip(q.iter_mut())
+                    .zip(last.iter_mut().zip(work.iter_mut()))
+                    .zip(l.iter().zip(m).zip(ii).zip(f));
+                for (((((p, v), w), q), (last, work)), (((l, &m), &ii), &f)) in lanes {
+                    *work = kick.body(p, v, w, q, last, l, m, ii, f);
+                }
+            },
+        );
         let account = &mut energy.account;
         for (i, work) in self.work.iter().enumerate() {
             if kick.work {
@@ -206,21 +222,17 @@ impl Integrator {
             ..
         } = bodies;
         let (load, inv_m, inv_i) = (&*load, &*inv_mass, &*inv_inertia);
-        if parallel::parallel(n) {
-            parallel::for_each(n, 512, (velocity, angular_velocity), |i, (v, w)| {
-                half_kick(v, w, &load[i], inv_m[i], inv_i[i], gravity, dt)
-            });
-        } else {
-            let lanes = velocity
-                .iter_mut()
-                .zip(angular_velocity.iter_mut())
-                .zip(load)
-                .zip(inv_m)
-                .zip(inv_i);
+        let lanes = (
+            &mut velocity[..],
+            &mut angular_velocity[..],
+            (&load[..], &inv_m[..], &inv_i[..]),
+        );
+        parallel::for_pieces(n, 512, lanes, |_, (v, w, (l, m, i))| {
+            let lanes = v.iter_mut().zip(w.iter_mut()).zip(l).zip(m).zip(i);
             for ((((v, w), l), &m), &i) in lanes {
                 half_kick(v, w, l, m, i, gravity, dt);
             }
-        }
+        });
     }
 }
 

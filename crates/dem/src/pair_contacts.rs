@@ -1,10 +1,10 @@
 //! Mobile–mobile contacts: a Verlet pair list over a dynamic uniform grid, rebuilt only after
 //! some body has drifted half the skin since the last build, with each pair's contact history
-//! carried over from one build to the next; the pair-force kernel, and the per-body gather that
-//! sums each body's pairs in one order whatever the thread count.
+//! carried over from one build to the next; the pair-force kernel, and the pass that adds each
+//! pair to its two bodies in pair order whatever the thread count.
 
 use entrain_base::Grid;
-use entrain_contact::{ContactLaw, Kinematics};
+use entrain_contact::{ContactLaw, ContactOutput, Kinematics};
 use glam::DVec3;
 
 use crate::DemError;
@@ -18,15 +18,14 @@ use crate::record::{ContactEvent, Partner};
 pub(crate) struct PairList<S> {
     pub pairs: Vec<[u32; 2]>,
     pub state: Vec<Option<S>>,
+    /// Per pair, r_i + r_j (radii never change once a body is in): the first test of a pair
+    /// reads one number in list order instead of two radii by index.
+    reach: Vec<f64>,
     listed_at: Vec<DVec3>,
     // Scratch kept between builds so a rebuild does not allocate once warm.
     grid: Grid,
     fresh: Vec<[u32; 2]>,
     fresh_state: Vec<Option<S>>,
-    /// Per body, the pairs it is in: `entries[offsets[i]..offsets[i + 1]]`, each a pair index
-    /// times two plus its side (0: first body). In pair order, so a body's sum has one order.
-    pub offsets: Vec<u32>,
-    pub entries: Vec<u32>,
     /// Pairs that were touching and left the list at the last rebuild (only with a skin so thin
     /// that a pair can move from contact to beyond reach in one step): their closings.
     pub dropped_open: Vec<[u32; 2]>,
@@ -38,12 +37,11 @@ impl<S: Copy> Default for PairList<S> {
         Self {
             pairs: vec![],
             state: vec![],
+            reach: vec![],
             listed_at: vec![],
             grid: Grid::default(),
             fresh: vec![],
             fresh_state: vec![],
-            offsets: vec![],
-            entries: vec![],
             dropped_open: vec![],
             rebuilds: 0,
         }
@@ -86,7 +84,12 @@ impl<S: Copy> PairList<S> {
             self.fresh.sort_unstable();
         }
         self.carry_histories();
-        self.index_bodies(n);
+        self.reach.clear();
+        self.reach.extend(
+            self.pairs
+                .iter()
+                .map(|p| radius[p[0] as usize] + radius[p[1] as usize]),
+        );
     }
 
     /// Every pair within reach, from the cells within one edge of each body, into `fresh`.
@@ -134,55 +137,60 @@ impl<S: Copy> PairList<S> {
         std::mem::swap(&mut self.state, &mut self.fresh_state);
     }
 
-    /// Each body's pairs, for a gather that any thread count sums in the same order.
-    fn index_bodies(&mut self, n: usize) {
-        self.offsets.clear();
-        self.offsets.resize(n + 1, 0);
-        for p in &self.pairs {
-            self.offsets[p[0] as usize + 1] += 1;
-            self.offsets[p[1] as usize + 1] += 1;
-        }
-        for i in 1..=n {
-            self.offsets[i] += self.offsets[i - 1];
-        }
-        self.entries.clear();
-        self.entries.resize(2 * self.pairs.len(), 0);
-        let mut fill: Vec<u32> = self.offsets[..n].to_vec();
-        for (k, p) in self.pairs.iter().enumerate() {
-            for (side, &b) in p.iter().enumerate() {
-                let b = b as usize;
-                self.entries[fill[b] as usize] = 2 * k as u32 + side as u32;
-                fill[b] += 1;
-            }
-        }
-    }
-
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
         self.pairs.capacity() * 8
             + self.state.capacity() * std::mem::size_of::<Option<S>>()
+            + self.reach.capacity() * 8
             + self.listed_at.capacity() * 24
             + self.grid.heap_bytes()
             + self.fresh.capacity() * 8
             + self.fresh_state.capacity() * std::mem::size_of::<Option<S>>()
-            + 4 * (self.offsets.capacity() + self.entries.capacity())
     }
 }
 
-/// What one mobile pair gives its two bodies in one evaluation (kept compact: one per pair).
+/// What one mobile pair keeps of its last evaluation: its force on the first body (for
+/// [`PairContacts::force_between`]) and whether it was and is touching (for the events).
 #[derive(Debug, Clone, Copy, Default)]
 struct PairOut {
     force: DVec3,
+    was: bool,
+    touching: bool,
+}
+
+/// What a touching pair hands its two bodies besides the force, kept per pair only on rayon,
+/// where the pairs are added to the loads after they are all evaluated (on the calling thread
+/// each goes straight into the loads).
+#[derive(Debug, Clone, Copy, Default)]
+struct PairShare {
     torque1: DVec3,
     torque2: DVec3,
+    /// (|F_t| / (μ |F_n|))², while the friction is watched.
+    friction: f64,
+}
+
+/// The energy account's part of a [`PairShare`], kept only while the account is.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairDashpots {
     viscous_force: DVec3,
     viscous_torque1: DVec3,
     viscous_torque2: DVec3,
     slip: f64,
-    /// (|F_t| / (μ |F_n|))², while the friction is watched.
-    friction: f64,
-    was: bool,
-    touching: bool,
+}
+
+/// A lane that may be empty while the others are not (the dashpots' without an energy
+/// account): it splits where it has items, and stays empty where it has none.
+struct Padded<'a, T>(&'a mut [T]);
+
+impl<T: Send> parallel::Split for Padded<'_, T> {
+    fn split(self, at: usize) -> (Self, Self) {
+        if self.0.is_empty() {
+            (Padded(&mut []), Padded(&mut []))
+        } else {
+            let (a, b) = self.0.split_at_mut(at);
+            (Padded(a), Padded(b))
+        }
+    }
 }
 
 /// Why a pair failed: its law refused it, or it overlapped too deep (the first body named).
@@ -202,6 +210,11 @@ impl From<entrain_contact::ContactError> for PairFailure {
 pub(crate) struct PairContacts<S> {
     pub list: PairList<S>,
     out: Vec<PairOut>,
+    /// Per pair, what the rayon path adds to the loads after the pairs are evaluated (empty
+    /// while every evaluation runs on the calling thread; `dashpots` also while no energy
+    /// account is kept).
+    shares: Vec<PairShare>,
+    dashpots: Vec<PairDashpots>,
 }
 
 impl<S: Copy> Default for PairContacts<S> {
@@ -209,14 +222,28 @@ impl<S: Copy> Default for PairContacts<S> {
         Self {
             list: PairList::default(),
             out: vec![],
+            shares: vec![],
+            dashpots: vec![],
         }
     }
+}
+
+/// What every pair of one evaluation reads.
+struct PairScene<'a, 'k, L> {
+    law: &'a L,
+    kin: &'a Kin<'k>,
+    advance: f64,
+    /// 1/μ² of the law's Coulomb limit, for the friction ratio (0 for a frictionless law).
+    inv_mu2: f64,
 }
 
 impl<S: Copy + Default + Send + Sync> PairContacts<S> {
     /// Heap bytes held by the list, its scratch and the per-pair outputs.
     pub fn heap_bytes(&self) -> usize {
-        self.list.heap_bytes() + self.out.capacity() * std::mem::size_of::<PairOut>()
+        self.list.heap_bytes()
+            + self.out.capacity() * std::mem::size_of::<PairOut>()
+            + self.shares.capacity() * std::mem::size_of::<PairShare>()
+            + self.dashpots.capacity() * std::mem::size_of::<PairDashpots>()
     }
 
     /// The force on body `i` from mobile body `j` at the last evaluation (N): zero when the
@@ -257,9 +284,11 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
     }
 
     /// Evaluates every pair and adds what each gives to its two bodies' loads; the histories
-    /// advance by `advance` (s). With `friction`, each pair's friction ratio is noted. With
+    /// advance by `advance` (s). With `track`, the dashpots' parts and the slip are added too
+    /// (the energy account's); with `friction`, each pair's friction ratio is noted. With
     /// `events`, the pairs opened and closed are appended to it.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub fn evaluate<L: ContactLaw<State = S>>(
         &mut self,
         law: &L,
@@ -267,23 +296,30 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         load: &mut [Load],
         (time, dt, advance): (f64, f64, f64),
         skin: f64,
-        friction: bool,
+        (track, friction): (bool, bool),
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
-        // 1/μ² when the friction ratio is watched (0 for a frictionless law), else none.
-        let inv_mu2 = friction.then(|| law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)));
         let list = &mut self.list;
         if list.stale(kin.position(), 0.5 * skin) {
             list.rebuild(kin.position(), kin.radius(), skin);
         } else {
             list.dropped_open.clear();
         }
-        let m = list.pairs.len();
-        self.out.resize(m, PairOut::default());
-        let lanes = (&list.pairs, &mut list.state, &mut self.out);
-        parallel::try_for_each(m, 256, lanes, |_, (p, s, out)| {
-            pair(law, kin, advance, inv_mu2, p, s, out)
-        })
+        self.out.resize(list.pairs.len(), PairOut::default());
+        let scene = PairScene {
+            law,
+            kin,
+            advance,
+            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
+        };
+        // A copy of the loops for each pair of switches, as for the bed: the account's and the
+        // ratio's work are compiled only into the copies that keep them.
+        match (track, friction) {
+            (false, false) => self.each_pair::<L, false, false>(&scene, load),
+            (true, false) => self.each_pair::<L, true, false>(&scene, load),
+            (false, true) => self.each_pair::<L, false, true>(&scene, load),
+            (true, true) => self.each_pair::<L, true, true>(&scene, load),
+        }
         .map_err(|f| match f {
             PairFailure::Contact(e) => DemError::Contact(e),
             PairFailure::Overlap(body) => DemError::Unstable {
@@ -293,31 +329,146 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 dt,
             },
         })?;
-        // Each body gathers its pairs in pair order: the same sums whatever the thread count.
-        let (out, offsets, entries) = (&self.out, &list.offsets, &list.entries);
-        parallel::for_each(load.len(), 256, load, |i, l| {
-            for &e in &entries[offsets[i] as usize..offsets[i + 1] as usize] {
-                let b = &out[(e >> 1) as usize];
-                if !b.touching {
-                    continue;
-                }
-                l.friction = l.friction.max(b.friction);
-                if e & 1 == 0 {
-                    l.force += b.force;
-                    l.torque += b.torque1;
-                    l.viscous_force += b.viscous_force;
-                    l.viscous_torque += b.viscous_torque1;
-                    l.slip += b.slip;
-                } else {
-                    l.force -= b.force;
-                    l.torque += b.torque2;
-                    l.viscous_force -= b.viscous_force;
-                    l.viscous_torque += b.viscous_torque2;
-                }
-            }
-        });
         if let Some(log) = events {
             self.note_events(time, log);
+        }
+        Ok(())
+    }
+
+    /// Every pair into its bodies' loads. Each body's pairs are summed in pair order whichever
+    /// path runs, so the loads are the same bit for bit on any thread count: on the calling
+    /// thread one pass adds each pair to both its bodies as it goes; on rayon the pairs are
+    /// evaluated in pieces, and then added in the same order and with the same arithmetic.
+    #[inline(always)]
+    fn each_pair<L: ContactLaw<State = S>, const TRACK: bool, const FRICTION: bool>(
+        &mut self,
+        scene: &PairScene<'_, '_, L>,
+        load: &mut [Load],
+    ) -> Result<(), PairFailure> {
+        let list = &mut self.list;
+        let m = list.pairs.len();
+        if !parallel::parallel(m.max(load.len())) {
+            // One pass, no per-pair record of torques and dashpots to write and read back. With
+            // the early test of `pair`, it took the settling scene's first ten steps from 849
+            // to 771 instructions a particle-step (`examples/settle_steps.rs` under callgrind,
+            // one thread; `docs/performance.md` has the times).
+            let lanes = list.pairs.iter().zip(&list.reach);
+            for (((p, &reach), s), o) in lanes.zip(&mut list.state).zip(&mut self.out) {
+                let Some(c) = pair(scene, p, reach, s, o)? else {
+                    continue;
+                };
+                let (i, j) = (p[0] as usize, p[1] as usize);
+                let first = &mut load[i];
+                if FRICTION {
+                    first.note_friction(&c, scene.inv_mu2);
+                }
+                first.force += c.force;
+                first.torque += c.torque1;
+                if TRACK {
+                    first.viscous_force += c.viscous_force;
+                    first.viscous_torque += c.viscous_torque1;
+                    first.slip += c.dissipation.slip();
+                }
+                let second = &mut load[j];
+                if FRICTION {
+                    second.note_friction(&c, scene.inv_mu2);
+                }
+                second.force -= c.force;
+                second.torque += c.torque2;
+                if TRACK {
+                    second.viscous_force -= c.viscous_force;
+                    second.viscous_torque += c.viscous_torque2;
+                }
+            }
+            return Ok(());
+        }
+        self.shares.resize(m, PairShare::default());
+        if TRACK {
+            self.dashpots.resize(m, PairDashpots::default());
+        }
+        // Without the account the dashpots' lane is empty, and so is every piece of it.
+        let dashpots = if TRACK {
+            &mut self.dashpots[..]
+        } else {
+            &mut [][..]
+        };
+        let lanes = (
+            (&list.pairs[..], &list.reach[..]),
+            &mut list.state[..],
+            &mut self.out[..],
+            &mut self.shares[..],
+            Padded(dashpots),
+        );
+        parallel::try_for_pieces(
+            m,
+            256,
+            lanes,
+            |_, ((pairs, reach), state, out, shares, dashpots)| {
+                let lanes = pairs
+                    .iter()
+                    .zip(reach)
+                    .zip(state.iter_mut())
+                    .zip(out.iter_mut());
+                for (k, (((p, &reach), s), o)) in lanes.enumerate() {
+                    let Some(c) = pair(scene, p, reach, s, o)? else {
+                        continue;
+                    };
+                    let mut ratio = Load::default();
+                    if FRICTION {
+                        ratio.note_friction(&c, scene.inv_mu2);
+                    }
+                    shares[k] = PairShare {
+                        torque1: c.torque1,
+                        torque2: c.torque2,
+                        friction: ratio.friction,
+                    };
+                    if TRACK {
+                        dashpots.0[k] = PairDashpots {
+                            viscous_force: c.viscous_force,
+                            viscous_torque1: c.viscous_torque1,
+                            viscous_torque2: c.viscous_torque2,
+                            slip: c.dissipation.slip(),
+                        };
+                    }
+                }
+                Ok::<(), PairFailure>(())
+            },
+        )?;
+        // Into the loads here, in pair order, as the one-thread pass adds them: the same sums
+        // bit for bit whatever the thread count. This part is serial, but it is a few additions
+        // per touching pair against the law's hundreds, read in order; a per-body gather in
+        // parallel read the pairs out of order and left two threads on the dense pile no faster
+        // than one.
+        let (out, shares, dashpots) = (&self.out, &self.shares, &self.dashpots);
+        for (k, (p, o)) in list.pairs.iter().zip(out).enumerate() {
+            if !o.touching {
+                continue;
+            }
+            let b = &shares[k];
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            let first = &mut load[i];
+            if FRICTION {
+                first.friction = first.friction.max(b.friction);
+            }
+            first.force += o.force;
+            first.torque += b.torque1;
+            if TRACK {
+                let d = &dashpots[k];
+                first.viscous_force += d.viscous_force;
+                first.viscous_torque += d.viscous_torque1;
+                first.slip += d.slip;
+            }
+            let second = &mut load[j];
+            if FRICTION {
+                second.friction = second.friction.max(b.friction);
+            }
+            second.force -= o.force;
+            second.torque += b.torque2;
+            if TRACK {
+                let d = &dashpots[k];
+                second.viscous_force -= d.viscous_force;
+                second.viscous_torque += d.viscous_torque2;
+            }
         }
         Ok(())
     }
@@ -341,48 +492,43 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
     }
 }
 
-/// One mobile pair: its contact, if any, with its history.
+/// One mobile pair (`reach` = r_i + r_j): its contact, if any, with its history; `out` notes
+/// whether it was and is touching and its force. The centres decide first, without a square
+/// root: most candidates of a moving pack are not touching, and need nothing else read.
 #[inline(always)]
 fn pair<L: ContactLaw>(
-    law: &L,
-    kin: &Kin<'_>,
-    advance: f64,
-    inv_mu2: Option<f64>,
+    scene: &PairScene<'_, '_, L>,
     p: &[u32; 2],
+    reach: f64,
     s: &mut Option<L::State>,
     out: &mut PairOut,
-) -> Result<(), PairFailure> {
-    let a = kin.body(p[0] as usize);
-    let b = kin.body(p[1] as usize);
+) -> Result<Option<ContactOutput>, PairFailure> {
+    let (i, j) = (p[0] as usize, p[1] as usize);
+    let kin = scene.kin;
     out.was = s.is_some();
     out.touching = false;
-    let k = Kinematics::sphere_sphere(&a, &b)?;
-    let Some(k) = k else {
+    // `Probe::touching` less its test for coincident centres (those go on to fail below); a
+    // NaN compares false, so a broken state is no contact, as `Kinematics::sphere_sphere` has
+    // it. Its test for two fixed bodies is left to the touching pairs: a body of infinite mass
+    // is refused by the bed stage, which every evaluation runs first for every body.
+    let near = (kin.position()[i] - kin.position()[j]).length_squared() < reach * reach;
+    if !near {
         *s = None;
-        return Ok(());
+        return Ok(None);
+    }
+    let (a, b) = (kin.body(i), kin.body(j));
+    let Some(k) = Kinematics::sphere_sphere(&a, &b)? else {
+        *s = None;
+        return Ok(None);
     };
     if k.overlap > 0.1 * a.radius.min(b.radius) {
-        return Err(PairFailure::Overlap(p[0] as usize));
+        return Err(PairFailure::Overlap(i));
     }
     let state = s.get_or_insert_with(L::State::default);
-    let c = law.evaluate(&k, state, advance);
-    let mut friction = Load::default();
-    if let Some(inv_mu2) = inv_mu2 {
-        friction.note_friction(&c, inv_mu2);
-    }
-    *out = PairOut {
-        friction: friction.friction,
-        force: c.force,
-        torque1: c.torque1,
-        torque2: c.torque2,
-        viscous_force: c.viscous_force,
-        viscous_torque1: c.viscous_torque1,
-        viscous_torque2: c.viscous_torque2,
-        slip: c.dissipation.slip(),
-        was: out.was,
-        touching: true,
-    };
-    Ok(())
+    let c = scene.law.evaluate(&k, state, scene.advance);
+    out.force = c.force;
+    out.touching = true;
+    Ok(Some(c))
 }
 
 #[cfg(test)]

@@ -2,20 +2,33 @@
 //! one thread against two (the parallel path splits bodies and pairs across threads, then sums
 //! in a fixed order).
 
+use entrain_dem::EnergyMode;
 use entrain_dem::scenes::settling_box;
 
-fn run(threads: usize, n: usize, steps: usize) -> (Vec<[u64; 3]>, f64, usize) {
+/// Positions and velocities as bits, the slip energy and the candidate pairs after `steps`.
+type Outcome = (Vec<[u64; 6]>, f64, usize);
+
+fn run(threads: usize, n: usize, steps: usize) -> Outcome {
+    run_with(threads, n, steps, EnergyMode::Account, false)
+}
+
+fn run_with(threads: usize, n: usize, steps: usize, mode: EnergyMode, friction: bool) -> Outcome {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
         let mut e = settling_box(n);
+        e.set_energy(mode);
+        e.track_friction(friction);
         for _ in 0..steps {
             e.step().unwrap();
         }
         let bits = (0..e.len())
-            .map(|i| e.position(i).to_array().map(f64::to_bits))
+            .map(|i| {
+                let (p, v) = (e.position(i).to_array(), e.velocity(i).to_array());
+                [p[0], p[1], p[2], v[0], v[1], v[2]].map(f64::to_bits)
+            })
             .collect();
         (bits, e.energy().slip, e.pair_stats().0)
     })
@@ -35,4 +48,22 @@ fn one_and_two_threads_give_bit_identical_results() {
     assert_eq!(b, c, "two runs on 2 threads");
     assert_eq!(slip_a.to_bits(), slip_b.to_bits());
     assert_eq!(slip_b.to_bits(), slip_c.to_bits());
+}
+
+/// The same without the energy account and with the friction ratio watched: the other copies
+/// of the contact loops (each pair of switches compiles its own), on both paths.
+#[test]
+fn one_and_two_threads_agree_without_the_account_and_with_the_friction_watched() {
+    let (n, steps) = (1000, 1500);
+    for (mode, friction) in [(EnergyMode::Off, true), (EnergyMode::Guard, false)] {
+        let (a, _, _) = run_with(1, n, steps, mode, friction);
+        let (b, _, _) = run_with(2, n, steps, mode, friction);
+        assert_eq!(
+            a, b,
+            "1 vs 2 threads, {mode:?}, friction watched: {friction}"
+        );
+        // The account changes no motion (its sums are read, never fed back).
+        let (c, _, _) = run(1, n, steps);
+        assert_eq!(a, c, "{mode:?} against the whole account");
+    }
 }
