@@ -437,8 +437,8 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         // Into the loads here, in pair order, as the one-thread pass adds them: the same sums
         // bit for bit whatever the thread count. This part is serial, but it is a few additions
         // per touching pair against the law's hundreds, read in order; a per-body gather in
-        // parallel read the pairs out of order and left two threads on the dense pile no faster
-        // than one.
+        // parallel instead read the pairs out of order, and two threads ran the dense pile at
+        // 1.06× one in a run of `benches/peers/compare.sh` (1.46× this way, docs/performance.md).
         let (out, shares, dashpots) = (&self.out, &self.shares, &self.dashpots);
         for (k, (p, o)) in list.pairs.iter().zip(out).enumerate() {
             if !o.touching {

@@ -6,8 +6,9 @@
 //! The work goes to rayon in contiguous pieces, each run by the same plain loop that runs on
 //! the calling thread. Items handed to rayon one by one (a zip of parallel iterators, one closure
 //! call per item) cost 1.7× the instructions of the plain loop on the settling scene, so that
-//! two threads were slower than one (`benches/peers/peer.rs` on `settle10k`, callgrind on one
-//! thread with the parallel path forced: 869 against 506 instructions a particle-step).
+//! two threads were slower than one (`benches/peers/peer.rs` on `settle10k` under callgrind, the
+//! parallel path forced onto one thread by a temporary change: 869 against 506 instructions a
+//! particle-step; in pieces, 485 against 480).
 
 /// Below this many items a loop runs on the calling thread: a few bodies cost less than a fork.
 pub(crate) const PARALLEL_MIN: usize = 512;
