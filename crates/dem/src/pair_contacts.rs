@@ -357,6 +357,8 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 let Some(c) = pair(scene, p, reach, s, o)? else {
                     continue;
                 };
+                // Written out rather than through `Load::add`: through the method (the same
+                // additions) the dense pile took 1,144 instructions a particle-step, not 1,069.
                 let (i, j) = (p[0] as usize, p[1] as usize);
                 let first = &mut load[i];
                 if FRICTION {
