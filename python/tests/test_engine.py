@@ -122,6 +122,31 @@ def test_bad_arguments_are_errors_not_crashes():
     assert "stability limit" in str(err.value)
 
 
+def _start(script):
+    """The script in a child Python with SIGINT at its default. A shell without job control
+    starts a background command (`cmd &`) with SIGINT ignored; a child inherits that, and a
+    Python started so installs no KeyboardInterrupt handler: Ctrl-C would then not reach it
+    (seen when `.ci/run` itself was started in the background)."""
+    return subprocess.Popen(
+        [sys.executable, str(script)],
+        stdout=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _finish(p, timeout):
+    """The child's output once it has exited; one still running after `timeout` (s) is killed
+    and fails the test, so that a failure leaves no run behind."""
+    try:
+        out, _ = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, _ = p.communicate()
+        pytest.fail(f"still running {timeout} s after Ctrl-C (killed); its output: {out!r}")
+    return out
+
+
 def test_ctrl_c_stops_a_long_run_at_once(tmp_path):
     script = tmp_path / "long.py"
     script.write_text(textwrap.dedent("""
@@ -136,12 +161,12 @@ def test_ctrl_c_stops_a_long_run_at_once(tmp_path):
             print(f"interrupted after {time.time() - t:.3f} s at t = {e.time:.6f}", flush=True)
             sys.exit(3)
     """))
-    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    p = _start(script)
     assert p.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     sent = time.time()
     p.send_signal(signal.SIGINT)
-    out, _ = p.communicate(timeout=30)
+    out = _finish(p, 30)
     # The slices of stepping between looks at the signals are 50 ms long.
     assert p.returncode == 3, out
     assert time.time() - sent < 2.0
@@ -160,10 +185,10 @@ def test_ctrl_c_stops_a_scenario_and_resume_finishes_it(tmp_path):
             sys.exit(3)
         print("finished", flush=True)
     """))
-    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    p = _start(script)
     time.sleep(1.5)
     p.send_signal(signal.SIGINT)
-    out, _ = p.communicate(timeout=60)
+    out = _finish(p, 60)
     if "finished" in out:
         pytest.skip("the run finished before the signal (a fast machine): nothing to resume")
     assert p.returncode == 3 and "interrupted" in out
