@@ -215,26 +215,43 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
             (true, true) => each_body::<L, true, true>(&scene, &mut self.lists, kin, load),
         }?;
         if let Some(log) = events {
-            for (i, c) in self.lists.iter_mut().enumerate() {
-                if c.events.is_empty() {
-                    continue;
+            match &mut self.lists[..] {
+                // The lone grain without the loop: its setup cost a run that records events
+                // ~17 instructions a step (`examples/run_steps.rs` under callgrind).
+                [one] => {
+                    if !one.events.is_empty() {
+                        drain_events(time, 0, one, log);
+                    }
                 }
-                for (key, opened) in c.events.drain(..) {
-                    let partner = if key >= WALL_TAG {
-                        Partner::Wall(key - WALL_TAG)
-                    } else {
-                        Partner::Fixed(key)
-                    };
-                    log.push(ContactEvent {
-                        time,
-                        body: i,
-                        partner,
-                        opened,
-                    });
+                all => {
+                    for (i, c) in all.iter_mut().enumerate() {
+                        if !c.events.is_empty() {
+                            drain_events(time, i, c, log);
+                        }
+                    }
                 }
             }
         }
         Ok(())
+    }
+}
+
+/// Body `i`'s events of the last evaluation, into the log at `time`.
+#[cold]
+#[inline(never)]
+fn drain_events<S>(time: f64, i: usize, c: &mut BodyContacts<S>, log: &mut Vec<ContactEvent>) {
+    for (key, opened) in c.events.drain(..) {
+        let partner = if key >= WALL_TAG {
+            Partner::Wall(key - WALL_TAG)
+        } else {
+            Partner::Fixed(key)
+        };
+        log.push(ContactEvent {
+            time,
+            body: i,
+            partner,
+            opened,
+        });
     }
 }
 
@@ -337,7 +354,7 @@ fn body_against_bed<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
     walls::<L, TRACK, FRICTION>(scene, i, a, &coefficients, c, &mut acc)?;
     *load = acc;
     if scene.events {
-        note_events(c, open);
+        note_events(c, open, !scene.walls.is_empty());
     }
     Ok(())
 }
@@ -471,20 +488,31 @@ fn walls<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
 /// of the candidates. When the candidates open now are those of the last evaluation and so are
 /// the walls, there is nothing to note, and nothing to sort: over the same list, with none
 /// opened, those open now are among those open before, so as many means the same ones.
+/// `walls`: whether the scene has walls (with none, `now` and the tail are empty and need no
+/// look).
 #[inline(always)]
-fn note_events<S: Copy + Default>(c: &mut BodyContacts<S>, (open, opened): (usize, bool)) {
-    let same = !opened && open == c.open_count && c.listed == c.masked;
+fn note_events<S: Copy + Default>(
+    c: &mut BodyContacts<S>,
+    (open, opened): (usize, bool),
+    walls: bool,
+) {
+    let same = !opened && open == c.open_count && c.listed == c.masked && c.synced;
     c.open_count = open;
     c.masked = c.listed;
-    if same && c.synced && c.now.len() == c.touching_walls {
-        // The walls touching before are the tail of the sorted keys; `now` has them in wall
-        // order, which is key order.
-        let before = &c.touching[c.touching.len() - c.touching_walls..];
-        if before.iter().zip(&c.now).all(|(a, b)| a == b) {
-            return;
-        }
+    if !(same && (!walls || same_walls(c))) {
+        note_changes(c);
     }
-    note_changes(c);
+}
+
+/// Whether the walls touching now (`now`) are those touching at the last evaluation: the tail
+/// of the sorted keys (`now` has them in wall order, which is key order).
+#[inline(always)]
+fn same_walls<S>(c: &BodyContacts<S>) -> bool {
+    c.now.len() == c.touching_walls
+        && c.touching[c.touching.len() - c.touching_walls..]
+            .iter()
+            .zip(&c.now)
+            .all(|(a, b)| a == b)
 }
 
 /// [`note_events`] once something changed: every key touching now, sorted, merged with those

@@ -284,6 +284,10 @@ pub struct Outcome {
     pub records: Records,
     /// Wall-clock time of the run (s).
     pub wall_seconds: f64,
+    /// Steps at which the watched grain was inside its calm region, where none of its tests can
+    /// change what the run has noted, so they were not made (0 for
+    /// [`crate::Engine::run_testing_every_step`]): what the shortcut saved.
+    pub calm_steps: u64,
 }
 
 impl Outcome {

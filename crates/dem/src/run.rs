@@ -106,6 +106,64 @@ struct Follow<'a> {
     /// When the run started and when its forcing is over (s, engine time).
     start: f64,
     forcing_end: f64,
+    /// The calm region now, and what it is made of; `None` where the run may not skip the
+    /// watch's tests ([`Calm`]).
+    calm: Option<Calm>,
+}
+
+/// How much, relative to the scales involved, the calm region keeps clear of each test's
+/// boundary: 1e-9, about 10⁷ times the rounding (~1e-16) of the tests and of the region's own
+/// arithmetic, so that inside the region every test takes the same branch in floating point
+/// as its exact form says.
+const CALM_SLACK: f64 = 1e-9;
+
+/// A ball of centre positions of the watched grain in which none of [`Engine::watch_step`]'s
+/// tests can change what the run has noted: λ stays at or below λ_max, the displacement along
+/// the flow at or below its largest, the crest test clears the centre by its dot product, and
+/// the centre stays within the distance that counts as leaving the pocket. While the grain is
+/// inside it a step needs one distance test instead of the watch's ~100 instructions (a grain
+/// settling after its push spends most of its run there). All four are bounded by linear (or
+/// Lipschitz) forms of the centre, so the ball's radius is each test's margin at the centre
+/// over the gradient's norm, less [`CALM_SLACK`].
+///
+/// Used only when the run's stops depend on nothing but the centre and what the run has
+/// noted: no [`Stop::OutOfEnergy`] (which reads the energies) and no [`Stop::FallingBack`]
+/// (which follows the pivot angle at every step).
+#[derive(Debug, Clone, Copy)]
+struct Calm {
+    centre: glam::DVec3,
+    /// Squared radius (m²); negative for an empty ball.
+    r2: f64,
+    /// |∇λ| = m |g| / climb energy (1/m).
+    lambda_gradient: f64,
+    /// |flow|.
+    flow_norm: f64,
+    /// How far a ball may reach (m): it bounds the slack's scales.
+    reach: f64,
+}
+
+impl Calm {
+    /// The constants of a watch's calm region; `None` where a gradient is not finite and
+    /// positive or the pivot radius is not (the run then makes every test at every step).
+    fn new(w: &Watch, mass: f64, gravity: glam::DVec3) -> Option<Self> {
+        let lambda_gradient = mass * gravity.length() / w.climb_energy;
+        let flow_norm = w.flow.length();
+        let reach = 0.1 * w.pivot_radius;
+        let fine = |x: f64| x.is_finite() && x > 0.0;
+        (fine(lambda_gradient) && fine(flow_norm) && fine(reach)).then_some(Self {
+            centre: glam::DVec3::ZERO,
+            r2: -1.0,
+            lambda_gradient,
+            flow_norm,
+            reach,
+        })
+    }
+
+    /// Whether the centre `p` is inside the ball (false for a NaN `p`).
+    #[inline(always)]
+    fn holds(&self, p: glam::DVec3) -> bool {
+        (p - self.centre).length_squared() < self.r2
+    }
 }
 
 /// How far from the crest angle, as a fraction of the distance from the axis, the cross product
@@ -149,6 +207,56 @@ impl Follow<'_> {
             let v = p - self.watch.axis_point;
             v.dot(n) < -scale * (v.x.abs() + v.y.abs() + v.z.abs())
         })
+    }
+}
+
+impl Follow<'_> {
+    /// Makes the calm region around the centre `p`, where the watch's tests were just made
+    /// with λ = `lambda` and their results are in `out` ([`Calm`]).
+    fn calm_around(&mut self, p: glam::DVec3, lambda: f64, out: &Outcome) {
+        let Some(calm) = &mut self.calm else {
+            return;
+        };
+        let w = self.watch;
+        let reach = calm.reach;
+        let d = p - w.rest;
+        // |p − rest|₁ anywhere in the ball is at most this (|·|₁ ≤ √3 |·|₂ ≤ 2 reach).
+        let d1 = d.abs().element_sum() + 2.0 * reach;
+        // λ: the test `λ > λ_max` must stay false.
+        let k = calm.lambda_gradient;
+        let slack = CALM_SLACK * (k * d1 + out.lambda_max.abs() + lambda.abs());
+        let mut r = (out.lambda_max - lambda - slack) / k;
+        // The displacement along the flow must stay at or below the largest.
+        let s = d.dot(w.flow);
+        let fl = calm.flow_norm;
+        let slack = CALM_SLACK * (fl * d1 + out.max_displacement.abs() + s.abs());
+        r = r.min((out.max_displacement - s - slack) / fl);
+        if out.crest_time.is_none() {
+            // Short of the crest: `clear_of_crest` must stay true. Its form
+            // h = v·n + scale |v|₁ (v = p − axis point) changes by at most
+            // (|n| + √3 scale) per metre.
+            match self.crest_side {
+                None => r = -1.0,
+                Some((n, scale)) => {
+                    let v = p - w.axis_point;
+                    let v1 = v.abs().element_sum();
+                    let h = v.dot(n) + scale * v1;
+                    let nn = n.length();
+                    let slack = CALM_SLACK * (nn + scale) * (v1 + 2.0 * reach);
+                    r = r.min((-h - slack) / (nn + 3f64.sqrt() * scale));
+                }
+            }
+        }
+        if let Some(limit) = self.left_distance
+            && out.left_pocket_time.is_none()
+        {
+            let l = d.length();
+            r = r.min(limit - l - CALM_SLACK * (limit + l + reach));
+        }
+        r = r.min(reach);
+        calm.centre = p;
+        // Shrunk by 1e-6, far beyond the rounding of r and of the distance test.
+        calm.r2 = if r > 0.0 { r * r * (1.0 - 1e-6) } else { -1.0 };
     }
 }
 
@@ -355,7 +463,24 @@ impl<L: ContactLaw> Engine<L> {
     /// A run with stop conditions and recorders, returning a typed outcome. Stops as soon as
     /// one condition holds, so a threshold search pays only for deciding its question. Resolves
     /// the time-step policy first ([`Engine::resolve`]).
+    ///
+    /// While the watched grain stays where none of its tests can change what the run has noted
+    /// (a grain settling back after its push), the tests are not made: one distance test
+    /// stands for them (the calm region, used when the stops read only the grain's centre:
+    /// no [`Stop::OutOfEnergy`] or [`Stop::FallingBack`]). The outcome is the one
+    /// [`Engine::run_testing_every_step`] gives, bit for bit.
     pub fn run(&mut self, control: &RunControl) -> Result<Outcome, DemError> {
+        self.run_with(control, true)
+    }
+
+    /// [`Engine::run`] with every test of the watched grain made at every step: the same
+    /// outcome, for checking the calm region that `run` uses.
+    pub fn run_testing_every_step(&mut self, control: &RunControl) -> Result<Outcome, DemError> {
+        self.run_with(control, false)
+    }
+
+    /// [`Engine::run`]; `calm`: whether the calm region may stand for the watch's tests.
+    fn run_with(&mut self, control: &RunControl, calm: bool) -> Result<Outcome, DemError> {
         let clock = std::time::Instant::now();
         let dt = self.resolve()?;
         let start = self.time;
@@ -399,6 +524,7 @@ impl<L: ContactLaw> Engine<L> {
             friction: None,
             records: Records::default(),
             wall_seconds: 0.0,
+            calm_steps: 0,
         };
         let mut sampler = Sampler {
             rec,
@@ -429,6 +555,11 @@ impl<L: ContactLaw> Engine<L> {
             left_distance,
             start,
             forcing_end,
+            calm: (calm
+                && !control.stops.contains(&Stop::OutOfEnergy)
+                && !control.stops.contains(&Stop::FallingBack))
+            .then(|| Calm::new(w, self.mass(w.body), self.gravity))
+            .flatten(),
         });
         sampler.sample(self, &mut records);
         let last = end - 0.5 * dt;
@@ -495,8 +626,12 @@ impl<L: ContactLaw> Engine<L> {
     /// `quiet_since` is when they last went quiet.
     fn at_rest(&self, (speed, spin, hold): (f64, f64, f64), quiet_since: &mut Option<f64>) -> bool {
         let b = &self.bodies;
-        let quiet = (0..self.len())
-            .all(|i| below(b.velocity[i], speed) && below(b.angular_velocity[i], spin));
+        // Zipped, not indexed: no bounds check per body.
+        let quiet = b
+            .velocity
+            .iter()
+            .zip(&b.angular_velocity)
+            .all(|(&v, &w)| below(v, speed) && below(w, spin));
         if quiet {
             let since = *quiet_since.get_or_insert(self.time);
             self.time - since >= hold
@@ -542,6 +677,13 @@ impl<L: ContactLaw> Engine<L> {
     ) -> Option<StopReason> {
         let w = f.watch;
         let p = self.bodies.position[w.body];
+        if let Some(calm) = &f.calm
+            && calm.holds(p)
+        {
+            // No test can change what is noted, and the stops judged here read only that.
+            out.calm_steps += 1;
+            return None;
+        }
         let before_crest = out.crest_time.is_none();
         // The pivot angle's plane coordinates, as `Watch::theta` takes them, only while
         // something needs them: the largest angle for `FallingBack` (kept without the angle
@@ -554,7 +696,11 @@ impl<L: ContactLaw> Engine<L> {
             peak_now = f.peak.note(x, y);
         }
         let lambda = w.lambda(p, f.mass, self.gravity);
+        // Whether the largest λ or displacement grew: the calm region around a centre where one
+        // did is empty, so it is not worked out.
+        let mut grew = false;
         if lambda > out.lambda_max {
+            grew = true;
             out.lambda_max = lambda;
             // The kinetic energy left at the highest point so far: how far above what the
             // grain has climbed its energy goes (a continuous margin for searches).
@@ -571,6 +717,7 @@ impl<L: ContactLaw> Engine<L> {
             }
         }
         let s = (p - w.rest).dot(w.flow);
+        grew |= s > out.max_displacement;
         out.max_displacement = out.max_displacement.max(s);
         // Pockets passed is a step function of the largest displacement: count the midpoints
         // it has passed since the last step.
@@ -582,6 +729,9 @@ impl<L: ContactLaw> Engine<L> {
             && (p - w.rest).length() > d
         {
             out.left_pocket_time = Some(self.time - f.start);
+        }
+        if f.calm.is_some() && !grew {
+            f.calm_around(p, lambda, out);
         }
         if !f.judged {
             return None;
@@ -639,6 +789,7 @@ mod tests {
             left_distance: None,
             start: 0.0,
             forcing_end: 0.0,
+            calm: None,
         }
     }
 
@@ -759,6 +910,142 @@ mod tests {
             cleared > 100_000,
             "the shortcut clears most points: {cleared}"
         );
+    }
+
+    /// An outcome with these running values and nothing else noted.
+    fn noted(lambda_max: f64, max_displacement: f64) -> Outcome {
+        Outcome {
+            reason: StopReason::TimeLimit,
+            time: 0.0,
+            steps: 0,
+            dt: 1e-7,
+            lambda_max,
+            peak_reserve: 0.0,
+            energy_left: None,
+            crest_time: None,
+            pockets: 0,
+            left_pocket_time: None,
+            max_displacement,
+            energy: Default::default(),
+            friction: None,
+            records: Records::default(),
+            wall_seconds: 0.0,
+            calm_steps: 0,
+        }
+    }
+
+    /// The calm region is sound and tight. Sound: at every point inside it (random points, and
+    /// points just inside its edge along each test's gradient) each test of the watch answers in
+    /// floating point as it did where the region was made — λ not above λ_max, the displacement
+    /// not above its largest, the crest cleared by its dot product, the pocket not left. Tight:
+    /// where the region is not cut by its reach, 0.1 % beyond its edge along the gradients one
+    /// of the tests does change (a region even 1.2 times too large fails here). Random frames,
+    /// gravity, climb energies, margins and centres near the crest.
+    #[test]
+    fn the_calm_region_changes_no_test_inside_and_is_tight() {
+        let mut rng = SplitMix64(23);
+        let mut u = move || rng.uniform() * 2.0 - 1.0;
+        let (mut tight, mut made) = (0, 0);
+        for case in 0..20_000 {
+            let crest = 1.0 + 0.8 * (1.0 + u());
+            let axis_point = 1e-3 * DVec3::new(u(), u(), u());
+            // Upstream of the axis, at a pivot angle of about 0.64 rad.
+            let rest =
+                axis_point + 4.6e-3 * DVec3::new(-0.8, 0.0, 0.6) + 1e-4 * DVec3::new(u(), u(), u());
+            let (gravity, flow) = if case % 2 == 0 {
+                (DVec3::new(0.0, 0.0, -9.81), DVec3::X)
+            } else {
+                (
+                    DVec3::new(0.0, 0.0, -9.81) + 3.0 * DVec3::new(u(), u(), u()),
+                    (DVec3::X + 0.3 * DVec3::new(u(), u(), u())).normalize(),
+                )
+            };
+            let w = Watch {
+                body: 0,
+                rest,
+                axis_point,
+                axis: DVec3::Y,
+                downstream: DVec3::X,
+                up: DVec3::Z,
+                theta_crest: crest,
+                climb_energy: 10f64.powf(-4.0 + 2.0 * u()),
+                flow,
+                chain: vec![],
+                fall_margin: 1e-6,
+                pivot_radius: 4.6e-3,
+                level_chain: false,
+            };
+            let mass = 2e-3 * (1.5 + u());
+            let mut f = follow(&w, crest);
+            f.calm = Calm::new(&w, mass, gravity);
+            let left = 1e-3 * (1.5 + u());
+            if case % 3 != 0 {
+                f.left_distance = Some(left);
+            }
+            // A centre near the rest (or, every fourth case, near the crest's half-plane).
+            let p = if case % 4 == 0 {
+                let t = crest + 1e-3 * u();
+                axis_point
+                    + 4.6e-3 * (-t.cos() * DVec3::X + t.sin() * DVec3::Z)
+                    + 1e-4 * DVec3::new(u(), u(), u())
+            } else {
+                rest + 10f64.powf(-9.0 + 5.0 * (0.5 + 0.5 * u())) * DVec3::new(u(), u(), u())
+            };
+            let lambda = w.lambda(p, mass, gravity);
+            let s = (p - rest).dot(flow);
+            let margin = |x: f64| 10f64.powf(-12.0 + 10.0 * (0.5 + 0.5 * x));
+            let out = noted(lambda + margin(u()), s + margin(u()) * 1e-1);
+            f.calm_around(p, lambda, &out);
+            let calm = f.calm.unwrap();
+            if calm.r2 <= 0.0 {
+                continue;
+            }
+            made += 1;
+            let r = calm.r2.sqrt();
+            // The four tests as the run makes them (all values finite here), true where each
+            // answers as at `p`.
+            let same = |q: DVec3| {
+                w.lambda(q, mass, gravity) <= out.lambda_max
+                    && (q - rest).dot(flow) <= out.max_displacement
+                    && f.clear_of_crest(q)
+                    && f.left_distance.is_none_or(|d| (q - rest).length() <= d)
+            };
+            let (n, _) = f.crest_side.unwrap();
+            let gradients = [-gravity, flow, n, p - rest].map(|g| g.normalize_or_zero());
+            // Below 1e-13 m the steps to the edge are too few roundings of a coordinate
+            // (~1e-18 m) to land where aimed; the random points still test such regions.
+            let resolved = r > 1e-13;
+            for g in gradients.iter().filter(|_| resolved) {
+                let q = p + (r * (1.0 - 1e-3)) * *g;
+                assert!(
+                    calm.holds(q) && same(q),
+                    "case {case}: edge along {g}: holds {} lambda {} s {} crest {} left {:?} r {r:e}",
+                    calm.holds(q),
+                    w.lambda(q, mass, gravity) - out.lambda_max,
+                    (q - rest).dot(flow) - out.max_displacement,
+                    f.clear_of_crest(q),
+                    f.left_distance.map(|d| (q - rest).length() - d)
+                );
+            }
+            for _ in 0..20 {
+                let dir = DVec3::new(u(), u(), u()).normalize_or_zero();
+                let q = p + (r * (0.5 + 0.5 * u()).cbrt()) * dir;
+                if calm.holds(q) {
+                    assert!(same(q), "case {case}: inside at {q}");
+                }
+            }
+            // Tight where the slack (≲ 1e-10 m here) is well below 0.1 % of the radius.
+            if r > 1e-6 && r < 0.99 * f.calm.unwrap().reach {
+                tight += 1;
+                let beyond = gradients.iter().any(|g| !same(p + (r * 1.001) * *g));
+                assert!(
+                    beyond,
+                    "case {case}: r {r:e} is not the nearest test's margin"
+                );
+            }
+        }
+        eprintln!("{made} regions, {tight} tight");
+        assert!(made > 8_000 && tight > 500, "{made} regions, {tight} tight");
     }
 
     /// θ_max kept by `Peak` decides `FallingBack` as the angle of every step does: random walks

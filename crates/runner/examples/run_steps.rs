@@ -9,7 +9,8 @@
 //!   run as the search runs it ([`DemScene::decide`]: the energy account cut to its guard);
 //! - `none`: the scene settled and the pushed engine made, no step (the fixed costs).
 //!
-//! Prints the steps taken and why the run ended. Instructions per step are
+//! Prints the steps taken, why the run ended and how many steps the watch skipped (the calm
+//! region, `Engine::run`). Instructions per step are
 //! (count of a mode − count of `none`) / steps, e.g.
 //! `valgrind --tool=callgrind target/release/examples/run_steps run`;
 //! `cargo run --release -p entrain-benches --bin track -- runs` does all three and their ratios.
@@ -59,7 +60,10 @@ impl SceneUser for Mode<'_> {
                 std::process::exit(2);
             }
         };
-        println!("{} steps ({:?})", out.steps, out.reason);
+        println!(
+            "{} steps ({:?}), {} of them in the calm region",
+            out.steps, out.reason, out.calm_steps
+        );
         Ok(())
     }
 }
