@@ -108,12 +108,14 @@ impl Integrator {
             (&load[..], &inv_m[..], &inv_i[..], external),
         );
         // Each body's kick and drift, and the work its loads did over the drift (summed after,
-        // in body order, so any thread count gives the same account).
-        parallel::for_pieces(
+        // in body order, so any thread count gives the same account). Without the account the
+        // pieces say themselves which body went non-finite (the lowest, as the loop here would):
+        // on the calling thread that loop was ~1 % of the settling scene's two-thread step.
+        let failed = parallel::try_for_pieces(
             n,
             256,
             lanes,
-            |_, ((p, v, w, q), (last, work), (l, m, ii, f))| {
+            |start, ((p, v, w, q), (last, work), (l, m, ii, f))| {
                 let lanes = p
                     .iter_mut()
                     .zip(v.iter_mut())
@@ -121,17 +123,25 @@ impl Integrator {
                     .zip(q.iter_mut())
                     .zip(last.iter_mut().zip(work.iter_mut()))
                     .zip(l.iter().zip(m).zip(ii).zip(f));
-                for (((((p, v), w), q), (last, work)), (((l, &m), &ii), &f)) in lanes {
+                let mut failed = None;
+                for (k, (((((p, v), w), q), (last, work)), (((l, &m), &ii), &f))) in
+                    lanes.enumerate()
+                {
                     *work = kick.body(p, v, w, q, last, l, m, ii, f);
+                    if !work.finite && failed.is_none() {
+                        failed = Some(start + k);
+                    }
                 }
+                failed.map_or(Ok(()), Err)
             },
         );
+        if !kick.work {
+            return failed.map_err(unstable);
+        }
         let account = &mut energy.account;
         for (i, work) in self.work.iter().enumerate() {
-            if kick.work {
-                account.viscous -= work.viscous;
-                account.external_work += work.external;
-            }
+            account.viscous -= work.viscous;
+            account.external_work += work.external;
             if !work.finite {
                 return Err(unstable(i));
             }

@@ -61,10 +61,25 @@ impl<S: Copy> PairList<S> {
             return true;
         }
         let limit = half_skin * half_skin;
-        position
-            .iter()
-            .zip(&self.listed_at)
-            .any(|(p, q)| (*p - *q).length_squared() > limit)
+        // In pieces on rayon: on the calling thread this test was ~3 % of the settling scene's
+        // two-thread step (callgrind, the instructions outside the pieces).
+        let moved = |(p, q): (&[DVec3], &[DVec3])| {
+            if p.iter()
+                .zip(q)
+                .any(|(p, q)| (*p - *q).length_squared() > limit)
+            {
+                Err(())
+            } else {
+                Ok(())
+            }
+        };
+        parallel::try_for_pieces(
+            position.len(),
+            1024,
+            (position, &self.listed_at[..]),
+            |_, l| moved(l),
+        )
+        .is_err()
     }
 
     /// Rebuilds the list: every pair closer than r_i + r_j + skin.
@@ -215,6 +230,8 @@ pub(crate) struct PairContacts<S> {
     /// account is kept).
     shares: Vec<PairShare>,
     dashpots: Vec<PairDashpots>,
+    /// How the rayon path splits the additions into the loads over the threads.
+    plan: AddPlan,
 }
 
 impl<S: Copy> Default for PairContacts<S> {
@@ -224,8 +241,82 @@ impl<S: Copy> Default for PairContacts<S> {
             out: vec![],
             shares: vec![],
             dashpots: vec![],
+            plan: AddPlan::default(),
         }
     }
+}
+
+/// The additions of the pairs into the loads, split over the threads so that each body still
+/// receives its pairs' parts in pair order, as the one-thread pass adds them (bit for bit). The
+/// pairs are sorted by their first body (and then the second), so each share of bodies has a
+/// block of the pairs whose first body is its; its bodies' parts as second bodies of earlier
+/// pairs all come before that block, and are listed. Each share then adds, in order, those
+/// listed parts and its block's, and leaves a block pair's second part to the later share that
+/// lists it. On the calling thread this pass was ~2 % of the settling scene's two-thread step
+/// (callgrind, the instructions outside the pieces).
+#[derive(Debug, Clone, Default)]
+struct AddPlan {
+    /// What the plan was made for: the list's rebuild count, the bodies, the shares.
+    made_for: (u64, usize, usize),
+    /// Share t has the bodies `body[t]..body[t + 1]` and the pairs `pair[t]..pair[t + 1]`.
+    body: Vec<usize>,
+    pair: Vec<usize>,
+    /// Per share, the pairs before its block whose second body is its, in pair order.
+    incoming: Vec<Vec<u32>>,
+}
+
+impl AddPlan {
+    /// The plan for `pairs` (sorted) over `n` bodies in `shares` shares: blocks of about equal
+    /// numbers of pairs, cut where the first body changes.
+    fn make(&mut self, made_for: (u64, usize, usize), pairs: &[[u32; 2]], n: usize, shares: usize) {
+        let m = pairs.len();
+        self.made_for = made_for;
+        self.body.clear();
+        self.pair.clear();
+        self.body.push(0);
+        self.pair.push(0);
+        for t in 1..shares {
+            let k = (t * m / shares).max(*self.pair.last().unwrap_or(&0));
+            let first = pairs.get(k).map_or(n, |p| p[0] as usize);
+            let first = first.max(*self.body.last().unwrap_or(&0));
+            self.body.push(first);
+            self.pair
+                .push(pairs.partition_point(|p| (p[0] as usize) < first));
+        }
+        self.body.push(n);
+        self.pair.push(m);
+        self.incoming.resize_with(shares, Vec::new);
+        for list in &mut self.incoming {
+            list.clear();
+        }
+        let share_of = |b: usize| self.body[1..].partition_point(|&start| start <= b);
+        for (k, p) in pairs.iter().enumerate() {
+            let (a, b) = (share_of(p[0] as usize), share_of(p[1] as usize));
+            if b != a {
+                self.incoming[b].push(k as u32);
+            }
+        }
+    }
+}
+
+/// Calls `f(t, loads of share t)` for the shares `from..to` of `plan`, side by side on rayon;
+/// `load` holds the bodies of those shares.
+fn for_shares(
+    from: usize,
+    to: usize,
+    plan: &AddPlan,
+    load: &mut [Load],
+    f: &(impl Fn(usize, &mut [Load]) + Sync),
+) {
+    if to - from == 1 {
+        return f(from, load);
+    }
+    let mid = (from + to) / 2;
+    let (low, high) = load.split_at_mut(plan.body[mid] - plan.body[from]);
+    rayon::join(
+        || for_shares(from, mid, plan, low, f),
+        || for_shares(mid, to, plan, high, f),
+    );
 }
 
 /// What every pair of one evaluation reads.
@@ -436,42 +527,63 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 Ok::<(), PairFailure>(())
             },
         )?;
-        // Into the loads here, in pair order, as the one-thread pass adds them: the same sums
-        // bit for bit whatever the thread count. This part is serial, but it is a few additions
-        // per touching pair against the law's hundreds, read in order; a per-body gather in
+        // Into the loads, each body's parts in pair order as the one-thread pass adds them: the
+        // same sums bit for bit whatever the thread count ([`AddPlan`]). A per-body gather in
         // parallel instead read the pairs out of order, and two threads ran the dense pile at
-        // 1.06× one in a run of `benches/peers/compare.sh` (1.46× this way, docs/performance.md).
-        let (out, shares, dashpots) = (&self.out, &self.shares, &self.dashpots);
-        for (k, (p, o)) in list.pairs.iter().zip(out).enumerate() {
-            if !o.touching {
-                continue;
-            }
-            let b = &shares[k];
-            let (i, j) = (p[0] as usize, p[1] as usize);
-            let first = &mut load[i];
-            if FRICTION {
-                first.friction = first.friction.max(b.friction);
-            }
-            first.force += o.force;
-            first.torque += b.torque1;
-            if TRACK {
-                let d = &dashpots[k];
-                first.viscous_force += d.viscous_force;
-                first.viscous_torque += d.viscous_torque1;
-                first.slip += d.slip;
-            }
-            let second = &mut load[j];
-            if FRICTION {
-                second.friction = second.friction.max(b.friction);
-            }
-            second.force -= o.force;
-            second.torque += b.torque2;
-            if TRACK {
-                let d = &dashpots[k];
-                second.viscous_force -= d.viscous_force;
-                second.viscous_torque += d.viscous_torque2;
-            }
+        // 1.06× one in a run of `benches/peers/compare.sh`.
+        let threads = rayon::current_num_threads();
+        let made_for = (list.rebuilds, load.len(), threads);
+        if self.plan.made_for != made_for || self.plan.body.len() != threads + 1 {
+            self.plan.make(made_for, &list.pairs, load.len(), threads);
         }
+        let (out, shares, dashpots, plan) = (&self.out, &self.shares, &self.dashpots, &self.plan);
+        let pairs = &list.pairs[..];
+        let first = |l: &mut Load, k: usize| {
+            let (o, b) = (&out[k], &shares[k]);
+            if FRICTION {
+                l.friction = l.friction.max(b.friction);
+            }
+            l.force += o.force;
+            l.torque += b.torque1;
+            if TRACK {
+                let d = &dashpots[k];
+                l.viscous_force += d.viscous_force;
+                l.viscous_torque += d.viscous_torque1;
+                l.slip += d.slip;
+            }
+        };
+        let second = |l: &mut Load, k: usize| {
+            let (o, b) = (&out[k], &shares[k]);
+            if FRICTION {
+                l.friction = l.friction.max(b.friction);
+            }
+            l.force -= o.force;
+            l.torque += b.torque2;
+            if TRACK {
+                let d = &dashpots[k];
+                l.viscous_force -= d.viscous_force;
+                l.viscous_torque += d.viscous_torque2;
+            }
+        };
+        for_shares(0, threads, plan, load, &|t, load| {
+            let (start, end) = (plan.body[t], plan.body[t + 1]);
+            for &k in &plan.incoming[t] {
+                let k = k as usize;
+                if out[k].touching {
+                    second(&mut load[pairs[k][1] as usize - start], k);
+                }
+            }
+            for k in plan.pair[t]..plan.pair[t + 1] {
+                if !out[k].touching {
+                    continue;
+                }
+                let (i, j) = (pairs[k][0] as usize, pairs[k][1] as usize);
+                first(&mut load[i - start], k);
+                if j < end {
+                    second(&mut load[j - start], k);
+                }
+            }
+        });
         Ok(())
     }
 
