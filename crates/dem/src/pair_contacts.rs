@@ -649,6 +649,63 @@ fn pair<L: ContactLaw>(
 mod tests {
     use super::*;
 
+    /// The plan gives every body its pairs' parts in pair order, each part once, as the
+    /// one-thread pass does: random sorted pair lists (dense, sparse, crowded on a few bodies,
+    /// empty) over 1 to 6 shares, walked as `each_pair` walks them.
+    #[test]
+    fn the_plan_keeps_each_bodys_pair_order() {
+        let mut rng = entrain_base::random::SplitMix64(99);
+        let mut next = || entrain_base::random::Stream::uniform(&mut rng);
+        for case in 0..200 {
+            let n = 1 + (next() * 300.0) as usize;
+            let m = [0, 1, n / 3, 3 * n, 10 * n][case % 5];
+            let crowd = case % 7 == 0;
+            let mut pairs: Vec<[u32; 2]> = (0..m)
+                .filter_map(|_| {
+                    let i = if crowd {
+                        (next() * 3.0) as usize
+                    } else {
+                        (next() * n as f64) as usize
+                    };
+                    let j = i + 1 + (next() * 20.0) as usize;
+                    (j < n).then_some([i as u32, j as u32])
+                })
+                .collect();
+            pairs.sort_unstable();
+            pairs.dedup();
+            // Each body's parts in the order the one-thread pass adds them.
+            let mut serial = vec![vec![]; n];
+            for (k, p) in pairs.iter().enumerate() {
+                serial[p[0] as usize].push((k, 1));
+                serial[p[1] as usize].push((k, 2));
+            }
+            for shares in 1..=6 {
+                let mut plan = AddPlan::default();
+                plan.make((0, n, shares), &pairs, n, shares);
+                assert_eq!((plan.body[0], plan.body[shares]), (0, n));
+                let mut got = vec![vec![]; n];
+                for t in 0..shares {
+                    let (start, end) = (plan.body[t], plan.body[t + 1]);
+                    assert!(start <= end);
+                    for &k in &plan.incoming[t] {
+                        let j = pairs[k as usize][1] as usize;
+                        assert!((start..end).contains(&j));
+                        got[j].push((k as usize, 2));
+                    }
+                    for k in plan.pair[t]..plan.pair[t + 1] {
+                        let (i, j) = (pairs[k][0] as usize, pairs[k][1] as usize);
+                        assert!((start..end).contains(&i));
+                        got[i].push((k, 1));
+                        if j < end {
+                            got[j].push((k, 2));
+                        }
+                    }
+                }
+                assert_eq!(got, serial, "case {case}, {shares} shares");
+            }
+        }
+    }
+
     /// The grid finds exactly the pairs a brute-force search finds, and history survives a
     /// rebuild for pairs that stay listed.
     #[test]

@@ -41,6 +41,8 @@ fn one_and_two_threads_give_bit_identical_results() {
     let (a, slip_a, pairs) = run(1, n, steps);
     let (b, slip_b, _) = run(2, n, steps);
     let (c, slip_c, _) = run(2, n, steps);
+    // Three threads split the pairs' additions into three shares (`AddPlan`).
+    let (d, slip_d, _) = run(3, n, steps);
     eprintln!("{n} bodies, {pairs} candidate pairs after {steps} steps; slip energy {slip_a:e} J");
     assert!(pairs > n / 2, "the spheres should be crowding by now");
     assert!(slip_a > 0.0, "friction should have acted");
@@ -48,6 +50,8 @@ fn one_and_two_threads_give_bit_identical_results() {
     assert_eq!(b, c, "two runs on 2 threads");
     assert_eq!(slip_a.to_bits(), slip_b.to_bits());
     assert_eq!(slip_b.to_bits(), slip_c.to_bits());
+    assert_eq!(a, d, "1 vs 3 threads");
+    assert_eq!(slip_a.to_bits(), slip_d.to_bits());
 }
 
 /// The same without the energy account and with the friction ratio watched: the other copies
