@@ -6,6 +6,7 @@ use entrain_contact::{ContactLaw, Kinematics};
 use crate::bed_contacts::BedContacts;
 use crate::bodies::Bodies;
 use crate::pair_contacts::PairContacts;
+use crate::parallel;
 use crate::record::ContactEvent;
 use crate::{DemError, FixedSpheres};
 
@@ -126,6 +127,30 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         let n = bodies.len();
         let (kin, load) = bodies.split();
         let mut events = self.record_events.then_some(&mut self.events);
+        if n >= 2 && parallel::parallel(n) {
+            // On rayon the bed's contacts and the pairs' evaluation go side by side, and only
+            // the pairs' additions into the loads wait for both: one fork and join a step
+            // fewer. The errors are reported as in sequence: the bed's first.
+            let (bed, pairs, skin) = (&mut self.bed, &mut self.pairs, self.skin);
+            let (on_bed, on_pairs) = rayon::join(
+                || {
+                    bed.evaluate(
+                        law,
+                        &kin,
+                        load,
+                        clock,
+                        skin,
+                        (track, friction),
+                        events.as_deref_mut(),
+                    )
+                },
+                || pairs.evaluate_apart(law, &kin, clock, skin, (track, friction)),
+            );
+            on_bed?;
+            on_pairs?;
+            pairs.add_apart(load, clock.0, (track, friction), events);
+            return Ok(());
+        }
         self.bed.evaluate(
             law,
             &kin,

@@ -319,6 +319,21 @@ fn for_shares(
     );
 }
 
+impl PairFailure {
+    /// The engine's error for it, at `time` with step `dt`.
+    fn error(self, time: f64, dt: f64) -> DemError {
+        match self {
+            PairFailure::Contact(e) => DemError::Contact(e),
+            PairFailure::Overlap(body) => DemError::Unstable {
+                body,
+                time,
+                what: "overlap beyond 10 % of a radius (with another mobile body)",
+                dt,
+            },
+        }
+    }
+}
+
 /// What every pair of one evaluation reads.
 struct PairScene<'a, 'k, L> {
     law: &'a L,
@@ -390,13 +405,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         (track, friction): (bool, bool),
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
-        let list = &mut self.list;
-        if list.stale(kin.position(), 0.5 * skin) {
-            list.rebuild(kin.position(), kin.radius(), skin);
-        } else {
-            list.dropped_open.clear();
-        }
-        self.out.resize(list.pairs.len(), PairOut::default());
+        self.refresh(kin, skin);
         let scene = PairScene {
             law,
             kin,
@@ -411,19 +420,71 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
             (false, true) => self.each_pair::<L, false, true>(&scene, load),
             (true, true) => self.each_pair::<L, true, true>(&scene, load),
         }
-        .map_err(|f| match f {
-            PairFailure::Contact(e) => DemError::Contact(e),
-            PairFailure::Overlap(body) => DemError::Unstable {
-                body,
-                time,
-                what: "overlap beyond 10 % of a radius (with another mobile body)",
-                dt,
-            },
-        })?;
+        .map_err(|f| f.error(time, dt))?;
         if let Some(log) = events {
             self.note_events(time, log);
         }
         Ok(())
+    }
+
+    /// The first half of [`PairContacts::evaluate`] on rayon, which needs no load: the list
+    /// refreshed and every pair evaluated in pieces, its parts kept per pair. It can run beside
+    /// the bed's contacts (`Contacts::evaluate`): one fork and join a step fewer.
+    #[inline(always)]
+    pub fn evaluate_apart<L: ContactLaw<State = S>>(
+        &mut self,
+        law: &L,
+        kin: &Kin<'_>,
+        (time, dt, advance): (f64, f64, f64),
+        skin: f64,
+        (track, friction): (bool, bool),
+    ) -> Result<(), DemError> {
+        self.refresh(kin, skin);
+        let scene = PairScene {
+            law,
+            kin,
+            advance,
+            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
+        };
+        match (track, friction) {
+            (false, false) => self.pieces::<L, false, false>(&scene),
+            (true, false) => self.pieces::<L, true, false>(&scene),
+            (false, true) => self.pieces::<L, false, true>(&scene),
+            (true, true) => self.pieces::<L, true, true>(&scene),
+        }
+        .map_err(|f| f.error(time, dt))
+    }
+
+    /// The second half: what [`PairContacts::evaluate_apart`] kept, into the loads, and the
+    /// events.
+    pub fn add_apart(
+        &mut self,
+        load: &mut [Load],
+        time: f64,
+        (track, friction): (bool, bool),
+        events: Option<&mut Vec<ContactEvent>>,
+    ) {
+        match (track, friction) {
+            (false, false) => self.add::<false, false>(load),
+            (true, false) => self.add::<true, false>(load),
+            (false, true) => self.add::<false, true>(load),
+            (true, true) => self.add::<true, true>(load),
+        }
+        if let Some(log) = events {
+            self.note_events(time, log);
+        }
+    }
+
+    /// The list rebuilt if any body has moved half the skin, and a record per pair.
+    #[inline(always)]
+    fn refresh(&mut self, kin: &Kin<'_>, skin: f64) {
+        let list = &mut self.list;
+        if list.stale(kin.position(), 0.5 * skin) {
+            list.rebuild(kin.position(), kin.radius(), skin);
+        } else {
+            list.dropped_open.clear();
+        }
+        self.out.resize(list.pairs.len(), PairOut::default());
     }
 
     /// Every pair into its bodies' loads. Each body's pairs are summed in pair order whichever
@@ -475,6 +536,20 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
             }
             return Ok(());
         }
+        self.pieces::<L, TRACK, FRICTION>(scene)?;
+        self.add::<TRACK, FRICTION>(load);
+        Ok(())
+    }
+
+    /// Every pair evaluated in pieces on rayon, its parts kept per pair for
+    /// [`PairContacts::add`].
+    #[inline(always)]
+    fn pieces<L: ContactLaw<State = S>, const TRACK: bool, const FRICTION: bool>(
+        &mut self,
+        scene: &PairScene<'_, '_, L>,
+    ) -> Result<(), PairFailure> {
+        let list = &mut self.list;
+        let m = list.pairs.len();
         self.shares.resize(m, PairShare::default());
         if TRACK {
             self.dashpots.resize(m, PairDashpots::default());
@@ -526,11 +601,17 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 }
                 Ok::<(), PairFailure>(())
             },
-        )?;
+        )
+    }
+
+    /// What [`PairContacts::pieces`] kept, into the loads: each body's parts in pair order, as
+    /// the one-thread pass adds them.
+    fn add<const TRACK: bool, const FRICTION: bool>(&mut self, load: &mut [Load]) {
         // Into the loads, each body's parts in pair order as the one-thread pass adds them: the
         // same sums bit for bit whatever the thread count ([`AddPlan`]). A per-body gather in
         // parallel instead read the pairs out of order, and two threads ran the dense pile at
         // 1.06× one in a run of `benches/peers/compare.sh`.
+        let list = &self.list;
         let threads = rayon::current_num_threads();
         let made_for = (list.rebuilds, load.len(), threads);
         if self.plan.made_for != made_for || self.plan.body.len() != threads + 1 {
@@ -584,7 +665,6 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                 }
             }
         });
-        Ok(())
     }
 
     /// The pairs opened and closed at the last evaluation, each reported on its first body.
@@ -692,8 +772,9 @@ mod tests {
                         assert!((start..end).contains(&j));
                         got[j].push((k as usize, 2));
                     }
-                    for k in plan.pair[t]..plan.pair[t + 1] {
-                        let (i, j) = (pairs[k][0] as usize, pairs[k][1] as usize);
+                    let block = plan.pair[t]..plan.pair[t + 1];
+                    for (k, p) in block.clone().zip(&pairs[block]) {
+                        let (i, j) = (p[0] as usize, p[1] as usize);
                         assert!((start..end).contains(&i));
                         got[i].push((k, 1));
                         if j < end {
