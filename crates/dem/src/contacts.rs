@@ -125,32 +125,11 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         (track, friction): (bool, bool),
     ) -> Result<(), DemError> {
         let n = bodies.len();
+        if n >= 2 && parallel::parallel(n) {
+            return self.side_by_side(law, bodies, clock, (track, friction));
+        }
         let (kin, load) = bodies.split();
         let mut events = self.record_events.then_some(&mut self.events);
-        if n >= 2 && parallel::parallel(n) {
-            // On rayon the bed's contacts and the pairs' evaluation go side by side, and only
-            // the pairs' additions into the loads wait for both: one fork and join a step
-            // fewer. The errors are reported as in sequence: the bed's first.
-            let (bed, pairs, skin) = (&mut self.bed, &mut self.pairs, self.skin);
-            let (on_bed, on_pairs) = rayon::join(
-                || {
-                    bed.evaluate(
-                        law,
-                        &kin,
-                        load,
-                        clock,
-                        skin,
-                        (track, friction),
-                        events.as_deref_mut(),
-                    )
-                },
-                || pairs.evaluate_apart(law, &kin, clock, skin, (track, friction)),
-            );
-            on_bed?;
-            on_pairs?;
-            pairs.add_apart(load, clock.0, (track, friction), events);
-            return Ok(());
-        }
         self.bed.evaluate(
             law,
             &kin,
@@ -164,6 +143,42 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
             self.pairs
                 .evaluate(law, &kin, load, clock, self.skin, (track, friction), events)?;
         }
+        Ok(())
+    }
+
+    /// [`Contacts::evaluate`] on rayon: the bed's contacts and the pairs' evaluation side by
+    /// side, and only the pairs' additions into the loads wait for both: one fork and join a
+    /// step fewer. The errors are reported as in sequence: the bed's first. Out of line: inlined,
+    /// it cost the lone grain's step (which never takes it) 37 instructions
+    /// (`examples/pocket_steps.rs` under callgrind).
+    #[inline(never)]
+    fn side_by_side<L: ContactLaw<State = S>>(
+        &mut self,
+        law: &L,
+        bodies: &mut Bodies,
+        clock: (f64, f64, f64),
+        switches: (bool, bool),
+    ) -> Result<(), DemError> {
+        let (kin, load) = bodies.split();
+        let mut events = self.record_events.then_some(&mut self.events);
+        let (bed, pairs, skin) = (&mut self.bed, &mut self.pairs, self.skin);
+        let (on_bed, on_pairs) = rayon::join(
+            || {
+                bed.evaluate(
+                    law,
+                    &kin,
+                    load,
+                    clock,
+                    skin,
+                    switches,
+                    events.as_deref_mut(),
+                )
+            },
+            || pairs.evaluate_apart(law, &kin, clock, skin, switches),
+        );
+        on_bed?;
+        on_pairs?;
+        pairs.add_apart(load, clock.0, switches, events);
         Ok(())
     }
 }

@@ -20,6 +20,14 @@ impl<L: ContactLaw> Engine<L> {
         if self.bodies.len() == 1 {
             return self.step_alone();
         }
+        self.step_many()
+    }
+
+    /// [`Engine::step`] of a scene of several bodies. Out of line, so that the lone grain's step
+    /// does not carry its code: with it inlined, changes to the many-body stages moved the
+    /// lone grain's count by up to 2 % (`examples/pocket_steps.rs` under callgrind).
+    #[inline(never)]
+    fn step_many(&mut self) -> Result<(), DemError> {
         let dt = self.dt();
         let gravity = self.gravity;
         let external = &self.forcing.external;
