@@ -149,8 +149,8 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
     /// [`Contacts::evaluate`] on rayon: the bed's contacts and the pairs' evaluation side by
     /// side, and only the pairs' additions into the loads wait for both: one fork and join a
     /// step fewer. The errors are reported as in sequence: the bed's first. Out of line: inlined,
-    /// it cost the lone grain's step (which never takes it) 37 instructions
-    /// (`examples/pocket_steps.rs` under callgrind).
+    /// it cost the lone grain's step (which never takes it) 20 instructions
+    /// (`examples/pocket_steps.rs` under callgrind: 1,696.8 against 1,676.8).
     #[inline(never)]
     fn side_by_side<L: ContactLaw<State = S>>(
         &mut self,

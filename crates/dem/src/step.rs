@@ -24,8 +24,9 @@ impl<L: ContactLaw> Engine<L> {
     }
 
     /// [`Engine::step`] of a scene of several bodies. Out of line, so that the lone grain's step
-    /// does not carry its code: with it inlined, changes to the many-body stages moved the
-    /// lone grain's count by up to 2 % (`examples/pocket_steps.rs` under callgrind).
+    /// does not carry its code: changes to the many-body stages alone had moved the lone
+    /// grain's count (1,676.8 instructions with this inlined, 1,670.8 without,
+    /// `examples/pocket_steps.rs` under callgrind).
     #[inline(never)]
     fn step_many(&mut self) -> Result<(), DemError> {
         let dt = self.dt();
