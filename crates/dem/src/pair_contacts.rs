@@ -405,13 +405,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         (track, friction): (bool, bool),
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
-        self.refresh(kin, skin);
-        let scene = PairScene {
-            law,
-            kin,
-            advance,
-            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
-        };
+        let scene = self.refresh(law, kin, advance, skin);
         // A copy of the loops for each pair of switches, as for the bed: the account's and the
         // ratio's work are compiled only into the copies that keep them.
         match (track, friction) {
@@ -439,13 +433,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         skin: f64,
         (track, friction): (bool, bool),
     ) -> Result<(), DemError> {
-        self.refresh(kin, skin);
-        let scene = PairScene {
-            law,
-            kin,
-            advance,
-            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
-        };
+        let scene = self.refresh(law, kin, advance, skin);
         match (track, friction) {
             (false, false) => self.pieces::<L, false, false>(&scene),
             (true, false) => self.pieces::<L, true, false>(&scene),
@@ -475,9 +463,16 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         }
     }
 
-    /// The list rebuilt if any body has moved half the skin, and a record per pair.
+    /// The list rebuilt if any body has moved half the skin, a record per pair, and what the
+    /// pairs of this evaluation read.
     #[inline(always)]
-    fn refresh(&mut self, kin: &Kin<'_>, skin: f64) {
+    fn refresh<'a, 'k, L: ContactLaw<State = S>>(
+        &mut self,
+        law: &'a L,
+        kin: &'a Kin<'k>,
+        advance: f64,
+        skin: f64,
+    ) -> PairScene<'a, 'k, L> {
         let list = &mut self.list;
         if list.stale(kin.position(), 0.5 * skin) {
             list.rebuild(kin.position(), kin.radius(), skin);
@@ -485,6 +480,12 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
             list.dropped_open.clear();
         }
         self.out.resize(list.pairs.len(), PairOut::default());
+        PairScene {
+            law,
+            kin,
+            advance,
+            inv_mu2: law.friction().map_or(0.0, |mu| 1.0 / (mu * mu)),
+        }
     }
 
     /// Every pair into its bodies' loads. Each body's pairs are summed in pair order whichever
@@ -654,11 +655,14 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
                     second(&mut load[pairs[k][1] as usize - start], k);
                 }
             }
-            for k in plan.pair[t]..plan.pair[t + 1] {
-                if !out[k].touching {
+            // Zipped over the block: no bounds check on the pairs and their records.
+            let block = plan.pair[t]..plan.pair[t + 1];
+            let records = pairs[block.clone()].iter().zip(&out[block.clone()]);
+            for (k, (p, o)) in block.zip(records) {
+                if !o.touching {
                     continue;
                 }
-                let (i, j) = (pairs[k][0] as usize, pairs[k][1] as usize);
+                let (i, j) = (p[0] as usize, p[1] as usize);
                 first(&mut load[i - start], k);
                 if j < end {
                     second(&mut load[j - start], k);
