@@ -392,14 +392,45 @@ fn main() {
                 );
             });
         }
+        Some("twin") => twin(&args[1], args[2].parse().expect("steps")),
         Some("grain") => grain(&args[1], args[2].parse().expect("steps")),
         _ => {
             eprintln!(
-                "usage: peer data SCENE FILE | run FILE STEPS THREADS [default] [account] | grain NxN STEPS"
+                "usage: peer data SCENE FILE | run FILE STEPS THREADS [default] [account] | twin FILE STEPS | grain NxN STEPS"
             );
             std::process::exit(2);
         }
     }
+}
+
+/// Two copies of the scene in `file`, each stepped on its own thread of this one process (a
+/// pool of one thread each), side by side: ns per particle-step of each. Against `run FILE
+/// STEPS 2` it tells what sharing one scene between two threads costs from what the machine
+/// costs two threads anyway (a host that slows both cores, or their shared cache and memory).
+fn twin(file: &str, steps: usize) {
+    let mut scenes = [read_data(file, false), read_data(file, false)];
+    let go = |e: &mut entrain::dem::Engine<LinearCoulomb>| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("a pool");
+        pool.install(|| {
+            e.set_energy(EnergyMode::Off);
+            e.step().expect("stable");
+            let t = Instant::now();
+            for _ in 0..steps {
+                e.step().expect("stable");
+            }
+            1e9 * t.elapsed().as_secs_f64() / (steps * e.len()) as f64
+        })
+    };
+    let [a, b] = &mut scenes;
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(|| go(a));
+        let b = s.spawn(|| go(b));
+        (a.join().expect("a thread"), b.join().expect("a thread"))
+    });
+    println!("twin: {a:.1} and {b:.1} ns per mobile particle-step, each on its own thread");
 }
 
 /// One grain resting in the pocket of an N × N hexagonal bed (`scenes::hex_layer`, the Table 1

@@ -115,7 +115,8 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
     }
 
     /// Evaluates every contact into the bodies' loads (written afresh); the histories advance
-    /// by `advance`, and `time` and `dt` name an instability.
+    /// by `advance`, and `time` and `dt` name an instability. `moved`: whether some body has
+    /// moved half the skin since the pair list was made, when the drift has tested it.
     #[inline(always)]
     pub fn evaluate<L: ContactLaw<State = S>>(
         &mut self,
@@ -123,10 +124,11 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         bodies: &mut Bodies,
         clock: (f64, f64, f64),
         (track, friction): (bool, bool),
+        moved: Option<bool>,
     ) -> Result<(), DemError> {
         let n = bodies.len();
         if n >= 2 && parallel::parallel(n) {
-            return self.side_by_side(law, bodies, clock, (track, friction));
+            return self.side_by_side(law, bodies, clock, (track, friction), moved);
         }
         let (kin, load) = bodies.split();
         let mut events = self.record_events.then_some(&mut self.events);
@@ -140,8 +142,9 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
             events.as_deref_mut(),
         )?;
         if n >= 2 {
+            let skin = (self.skin, moved);
             self.pairs
-                .evaluate(law, &kin, load, clock, self.skin, (track, friction), events)?;
+                .evaluate(law, &kin, load, clock, skin, (track, friction), events)?;
         }
         Ok(())
     }
@@ -158,6 +161,7 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         bodies: &mut Bodies,
         clock: (f64, f64, f64),
         switches: (bool, bool),
+        moved: Option<bool>,
     ) -> Result<(), DemError> {
         let (kin, load) = bodies.split();
         let mut events = self.record_events.then_some(&mut self.events);
@@ -174,7 +178,7 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
                     events.as_deref_mut(),
                 )
             },
-            || pairs.evaluate_apart(law, &kin, clock, skin, switches),
+            || pairs.evaluate_apart(law, &kin, clock, (skin, moved), switches),
         );
         on_bed?;
         on_pairs?;

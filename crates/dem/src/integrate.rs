@@ -22,6 +22,8 @@ struct DriftWork {
 pub(crate) struct Integrator {
     pub scheme: Scheme,
     work: Vec<DriftWork>,
+    /// Stands for the listed positions while there are none to watch (see `kick_drift`).
+    unwatched: Vec<DVec3>,
 }
 
 impl Integrator {
@@ -33,7 +35,16 @@ impl Integrator {
     /// The kick with the loads of the last evaluation (velocity Verlet: half a step; symplectic
     /// Euler: a whole one) and the drift over `dt`, and the loads' work over it into the
     /// account. `external`: the external force on each body; `time` names a failure.
+    ///
+    /// `watch`: the positions the pair list was made at and the square of half the skin. On
+    /// rayon, returns whether some body has now moved farther than that from where it was
+    /// listed (the list's staleness test, made in the same pass as the drift); `None` on the
+    /// calling thread, or when there was nothing to watch (no list for these bodies). As a
+    /// pass of its own on rayon the test took ~7 % of the settling scene's two-thread step, as
+    /// long as on one thread (timers around the stages of `benches/peers/peer.rs`'s run, not
+    /// kept).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub fn kick_drift(
         &mut self,
         bodies: &mut Bodies,
@@ -42,7 +53,8 @@ impl Integrator {
         external: &[DVec3],
         dt: f64,
         time: f64,
-    ) -> Result<(), DemError> {
+        watch: Option<(&[DVec3], f64)>,
+    ) -> Result<Option<bool>, DemError> {
         let n = bodies.len();
         let verlet = self.verlet();
         let kick = Kick {
@@ -94,7 +106,72 @@ impl Integrator {
                     failed = Some(i);
                 }
             }
-            return failed.map_or(Ok(()), |i| Err(unstable(i)));
+            // The list's own test is left to it here: made in this loop it was no faster than its
+            // own pass on one thread (471.8 against 470.8 instructions a particle-step on the
+            // settling scene, `benches/peers/peer.rs` under callgrind; 39.2 against 38.6 ns,
+            // medians of five interleaved runs).
+            return failed.map_or(Ok(None), |i| Err(unstable(i)));
+        }
+        let watched = matches!(watch, Some((at, _)) if at.len() == n);
+        let (listed, limit) = match watch {
+            Some(w) if watched => w,
+            _ => {
+                // Positions no body moves away from: the test is then false throughout.
+                self.unwatched.resize(n, DVec3::ZERO);
+                (&self.unwatched[..], f64::INFINITY)
+            }
+        };
+        let hint = |moved: bool| watched.then_some(moved);
+        let moved = std::sync::atomic::AtomicBool::new(false);
+        let note = |m: bool| {
+            if m {
+                moved.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        };
+        if !kick.work {
+            // Without the account the work of the loads is not kept: no per-body record is
+            // written, and the pieces say themselves which body went non-finite (the lowest, as
+            // the loop above would). Writing the records anyway had the settling scene's
+            // two-thread step 3–4 % slower (`peer run settle10k.data 1000 2`, four interleaved
+            // rounds).
+            let lanes = (
+                (
+                    &mut position[..],
+                    &mut velocity[..],
+                    &mut angular_velocity[..],
+                    &mut orientation[..],
+                ),
+                (&mut energy.last_drift[..], listed),
+                (&load[..], &inv_m[..], &inv_i[..], external),
+            );
+            parallel::try_for_pieces(
+                n,
+                256,
+                lanes,
+                |start, ((p, v, w, q), (last, listed), (l, m, ii, f))| {
+                    let lanes = p
+                        .iter_mut()
+                        .zip(v.iter_mut())
+                        .zip(w.iter_mut())
+                        .zip(q.iter_mut())
+                        .zip(last.iter_mut().zip(listed))
+                        .zip(l.iter().zip(m).zip(ii).zip(f));
+                    let (mut failed, mut gone) = (None, false);
+                    for (k, (((((p, v), w), q), (last, at)), (((l, &m), &ii), &f))) in
+                        lanes.enumerate()
+                    {
+                        let work = kick.body(p, v, w, q, last, l, m, ii, f);
+                        gone |= (*p - *at).length_squared() > limit;
+                        if !work.finite && failed.is_none() {
+                            failed = Some(start + k);
+                        }
+                    }
+                    note(gone);
+                    failed.map_or(Ok(()), Err)
+                },
+            )
+            .map_err(unstable)?;
+            return Ok(hint(moved.into_inner()));
         }
         self.work.resize(n, DriftWork::default());
         let lanes = (
@@ -104,40 +181,31 @@ impl Integrator {
                 &mut angular_velocity[..],
                 &mut orientation[..],
             ),
-            (&mut energy.last_drift[..], &mut self.work[..]),
+            (&mut energy.last_drift[..], &mut self.work[..], listed),
             (&load[..], &inv_m[..], &inv_i[..], external),
         );
-        // Each body's kick and drift, and the work its loads did over the drift (summed after,
-        // in body order, so any thread count gives the same account). Without the account the
-        // pieces say themselves which body went non-finite (the lowest, as the loop here would):
-        // on the calling thread that loop was ~1 % of the settling scene's two-thread step.
-        let failed = parallel::try_for_pieces(
+        // Each body's kick and drift, and the work its loads did over the drift, summed after
+        // in body order, so any thread count gives the same account.
+        parallel::for_pieces(
             n,
             256,
             lanes,
-            |start, ((p, v, w, q), (last, work), (l, m, ii, f))| {
+            |_, ((p, v, w, q), (last, work, listed), (l, m, ii, f))| {
                 let lanes = p
                     .iter_mut()
                     .zip(v.iter_mut())
                     .zip(w.iter_mut())
                     .zip(q.iter_mut())
-                    .zip(last.iter_mut().zip(work.iter_mut()))
+                    .zip(last.iter_mut().zip(work.iter_mut()).zip(listed))
                     .zip(l.iter().zip(m).zip(ii).zip(f));
-                let mut failed = None;
-                for (k, (((((p, v), w), q), (last, work)), (((l, &m), &ii), &f))) in
-                    lanes.enumerate()
-                {
+                let mut gone = false;
+                for (((((p, v), w), q), ((last, work), at)), (((l, &m), &ii), &f)) in lanes {
                     *work = kick.body(p, v, w, q, last, l, m, ii, f);
-                    if !work.finite && failed.is_none() {
-                        failed = Some(start + k);
-                    }
+                    gone |= (*p - *at).length_squared() > limit;
                 }
-                failed.map_or(Ok(()), Err)
+                note(gone);
             },
         );
-        if !kick.work {
-            return failed.map_err(unstable);
-        }
         let account = &mut energy.account;
         for (i, work) in self.work.iter().enumerate() {
             account.viscous -= work.viscous;
@@ -146,7 +214,7 @@ impl Integrator {
                 return Err(unstable(i));
             }
         }
-        Ok(())
+        Ok(hint(moved.into_inner()))
     }
 
     /// [`Integrator::kick_drift`] of a scene of one body: the same arithmetic with no loop.

@@ -54,6 +54,11 @@ impl<S: Copy> PairList<S> {
         self.listed_at.clear();
     }
 
+    /// The positions the list was made at (empty once marked for a rebuild).
+    pub fn listed_at(&self) -> &[DVec3] {
+        &self.listed_at
+    }
+
     /// Whether any body has moved more than `half_skin` since the list was built (or bodies
     /// were added).
     pub fn stale(&self, position: &[DVec3], half_skin: f64) -> bool {
@@ -401,7 +406,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         kin: &Kin<'_>,
         load: &mut [Load],
         (time, dt, advance): (f64, f64, f64),
-        skin: f64,
+        skin: (f64, Option<bool>),
         (track, friction): (bool, bool),
         events: Option<&mut Vec<ContactEvent>>,
     ) -> Result<(), DemError> {
@@ -430,7 +435,7 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         law: &L,
         kin: &Kin<'_>,
         (time, dt, advance): (f64, f64, f64),
-        skin: f64,
+        skin: (f64, Option<bool>),
         (track, friction): (bool, bool),
     ) -> Result<(), DemError> {
         let scene = self.refresh(law, kin, advance, skin);
@@ -463,18 +468,24 @@ impl<S: Copy + Default + Send + Sync> PairContacts<S> {
         }
     }
 
-    /// The list rebuilt if any body has moved half the skin, a record per pair, and what the
-    /// pairs of this evaluation read.
+    /// The list rebuilt if any body has moved half the skin (`skin.1`: whether one has, when
+    /// the drift has tested it already), a record per pair, and what the pairs of this
+    /// evaluation read.
     #[inline(always)]
     fn refresh<'a, 'k, L: ContactLaw<State = S>>(
         &mut self,
         law: &'a L,
         kin: &'a Kin<'k>,
         advance: f64,
-        skin: f64,
+        (skin, moved): (f64, Option<bool>),
     ) -> PairScene<'a, 'k, L> {
         let list = &mut self.list;
-        if list.stale(kin.position(), 0.5 * skin) {
+        let stale = match moved {
+            // The drift made the test already (`Integrator::kick_drift`).
+            Some(moved) => moved || list.listed_at.len() != kin.position().len(),
+            None => list.stale(kin.position(), 0.5 * skin),
+        };
+        if stale {
             list.rebuild(kin.position(), kin.radius(), skin);
         } else {
             list.dropped_open.clear();

@@ -33,10 +33,19 @@ impl<L: ContactLaw> Engine<L> {
         let gravity = self.gravity;
         let external = &self.forcing.external;
         let (bodies, energy) = (&mut self.bodies, &mut self.energy);
-        self.integrator
-            .kick_drift(bodies, energy, gravity, external, dt, self.time)?;
+        let half = 0.5 * self.contacts.skin();
+        let watch = (self.contacts.pairs.list.listed_at(), half * half);
+        let moved = self.integrator.kick_drift(
+            bodies,
+            energy,
+            gravity,
+            external,
+            dt,
+            self.time,
+            Some(watch),
+        )?;
         self.time += dt;
-        self.evaluate(false, dt)?;
+        self.evaluate_moved(false, dt, moved)?;
         if self.friction.track {
             let ratio2 = self
                 .bodies
@@ -102,13 +111,27 @@ impl<L: ContactLaw> Engine<L> {
     /// Evaluates the loads. `fresh`: a re-evaluation of a state already evaluated (a force was
     /// added, a velocity set, …), so the contact histories must not advance again, and the kick
     /// it feeds covers only the half step ahead.
+    #[inline(always)]
     fn evaluate(&mut self, fresh: bool, dt: f64) -> Result<(), DemError> {
+        self.evaluate_moved(fresh, dt, None)
+    }
+
+    /// [`Engine::evaluate`], told by the drift whether some body has moved half the skin since
+    /// the pair list was made (`None`: not tested). Left to the compiler to keep out of line,
+    /// as `evaluate` was: inlined into the many-body step it cost the settling scene 6
+    /// instructions a particle-step (callgrind, one thread).
+    fn evaluate_moved(
+        &mut self,
+        fresh: bool,
+        dt: f64,
+        moved: Option<bool>,
+    ) -> Result<(), DemError> {
         let advance = if fresh { 0.0 } else { dt };
         let track = self.energy.track();
         let clock = (self.time, dt, advance);
         let switches = (track, self.friction.track);
         self.contacts
-            .evaluate(&self.law, &mut self.bodies, clock, switches)?;
+            .evaluate(&self.law, &mut self.bodies, clock, switches, moved)?;
         let scheme = self.integrator.scheme;
         self.forcing
             .apply(self.time, dt, scheme, fresh, &mut self.bodies.load);

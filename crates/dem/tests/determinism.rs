@@ -5,8 +5,11 @@
 use entrain_dem::EnergyMode;
 use entrain_dem::scenes::settling_box;
 
-/// Positions and velocities as bits, the slip energy and the candidate pairs after `steps`.
-type Outcome = (Vec<[u64; 6]>, f64, usize);
+/// Positions and velocities as bits, the slip energy, and the candidate pairs and list builds
+/// after `steps`. The builds must agree too: on rayon the drift makes the list's staleness test
+/// (`Integrator::kick_drift`), on one thread the list does, and a list built late would miss
+/// pairs (built early it would only cost time).
+type Outcome = (Vec<[u64; 6]>, f64, (usize, u64));
 
 fn run(threads: usize, n: usize, steps: usize) -> Outcome {
     run_with(threads, n, steps, EnergyMode::Account, false)
@@ -30,7 +33,7 @@ fn run_with(threads: usize, n: usize, steps: usize, mode: EnergyMode, friction: 
                 [p[0], p[1], p[2], v[0], v[1], v[2]].map(f64::to_bits)
             })
             .collect();
-        (bits, e.energy().slip, e.pair_stats().0)
+        (bits, e.energy().slip, e.pair_stats())
     })
 }
 
@@ -38,13 +41,23 @@ fn run_with(threads: usize, n: usize, steps: usize, mode: EnergyMode, friction: 
 fn one_and_two_threads_give_bit_identical_results() {
     // 1,000 bodies: above the 512 at which a step goes parallel.
     let (n, steps) = (1000, 1500);
-    let (a, slip_a, pairs) = run(1, n, steps);
-    let (b, slip_b, _) = run(2, n, steps);
+    let (a, slip_a, list) = run(1, n, steps);
+    let (b, slip_b, list_b) = run(2, n, steps);
     let (c, slip_c, _) = run(2, n, steps);
     // Three threads split the pairs' additions into three shares (`AddPlan`).
-    let (d, slip_d, _) = run(3, n, steps);
-    eprintln!("{n} bodies, {pairs} candidate pairs after {steps} steps; slip energy {slip_a:e} J");
+    let (d, slip_d, list_d) = run(3, n, steps);
+    let (pairs, builds) = list;
+    eprintln!(
+        "{n} bodies, {pairs} candidate pairs after {steps} steps and {builds} list builds; \
+         slip energy {slip_a:e} J"
+    );
     assert!(pairs > n / 2, "the spheres should be crowding by now");
+    assert!(
+        builds > 2,
+        "the list should have been rebuilt as the spheres fell"
+    );
+    assert_eq!(list, list_b, "pairs and list builds, 1 vs 2 threads");
+    assert_eq!(list, list_d, "pairs and list builds, 1 vs 3 threads");
     assert!(slip_a > 0.0, "friction should have acted");
     assert_eq!(a, b, "1 vs 2 threads");
     assert_eq!(b, c, "two runs on 2 threads");
@@ -60,12 +73,13 @@ fn one_and_two_threads_give_bit_identical_results() {
 fn one_and_two_threads_agree_without_the_account_and_with_the_friction_watched() {
     let (n, steps) = (1000, 1500);
     for (mode, friction) in [(EnergyMode::Off, true), (EnergyMode::Guard, false)] {
-        let (a, _, _) = run_with(1, n, steps, mode, friction);
-        let (b, _, _) = run_with(2, n, steps, mode, friction);
+        let (a, _, list_a) = run_with(1, n, steps, mode, friction);
+        let (b, _, list_b) = run_with(2, n, steps, mode, friction);
         assert_eq!(
             a, b,
             "1 vs 2 threads, {mode:?}, friction watched: {friction}"
         );
+        assert_eq!(list_a, list_b, "pairs and list builds, {mode:?}");
         // The account changes no motion (its sums are read, never fed back).
         let (c, _, _) = run(1, n, steps);
         assert_eq!(a, c, "{mode:?} against the whole account");
