@@ -8,6 +8,7 @@
 //! ```text
 //! cargo run --release -p entrain-benches --bin track -- record [note]   # counts + medians, a row each
 //! cargo run --release -p entrain-benches --bin track -- counts [note]   # counts only (no criterion)
+//! cargo run --release -p entrain-benches --bin track -- peek            # counts, printed, no row written
 //! cargo run --release -p entrain-benches --bin track -- runs [record [note]]  # a run over the bare step
 //! cargo run --release -p entrain-benches --bin track -- table           # the history as markdown
 //! cargo run --release -p entrain-benches --bin track -- plot            # docs/figures/perf_history.*
@@ -263,7 +264,10 @@ fn change(now: f64, before: Option<f64>) -> String {
     })
 }
 
-fn record(with_medians: bool, note: String) {
+/// The counts (and with `with_medians` the criterion medians), each printed with its change
+/// against the benchmark's last row; with `keep`, appended to the history as a row each and the
+/// figure redrawn (`peek` looks without writing).
+fn record(with_medians: bool, keep: bool, note: String) {
     let history = read_history();
     let (commit, date) = commit();
     let mut rows: BTreeMap<String, Row> = BTreeMap::new();
@@ -296,8 +300,10 @@ fn record(with_medians: bool, note: String) {
                 .median_ns = Some(m);
         }
     }
-    append(&rows.into_values().collect::<Vec<_>>());
-    plot();
+    if keep {
+        append(&rows.into_values().collect::<Vec<_>>());
+        plot();
+    }
 }
 
 /// The history as a markdown table: a row per commit, a column per benchmark.
@@ -454,8 +460,9 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let note = args.get(1).cloned().unwrap_or_default();
     match args.first().map(String::as_str) {
-        Some("record") => record(true, note),
-        Some("counts") => record(false, note),
+        Some("record") => record(true, true, note),
+        Some("counts") => record(false, true, note),
+        Some("peek") => record(false, false, note),
         Some("runs") => runs(
             args.get(1).is_some_and(|a| a == "record"),
             args.get(2).cloned().unwrap_or_default(),
@@ -463,7 +470,7 @@ fn main() {
         Some("table") => table(),
         Some("plot") => plot(),
         _ => {
-            eprintln!("usage: track record|counts|table|plot [note] | runs [record [note]]");
+            eprintln!("usage: track record|counts|peek|table|plot [note] | runs [record [note]]");
             std::process::exit(2);
         }
     }
