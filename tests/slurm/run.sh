@@ -37,6 +37,7 @@ CONF=/etc/slurm/slurm.conf
 SAVED_CONF=""
 
 stop() {
+    rc=$?
     set +e
     for f in "$S/slurmd.pid" "$S/slurmctld.pid"; do
         if [ -s "$f" ]; then
@@ -59,6 +60,12 @@ stop() {
         mv "$SAVED_CONF" "$CONF"
     else
         rm -f "$CONF"
+    fi
+    # The daemons' folder goes with a run that passed; a failed one keeps its logs.
+    if [ "$rc" = 0 ]; then
+        rm -rf "$S"
+    else
+        echo "kept $S for its logs"
     fi
 }
 trap stop EXIT
