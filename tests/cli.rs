@@ -2,6 +2,7 @@
 //! (0 done, 1 a run failed, 2 bad input) with located messages, `--set`, the list of files a run
 //! writes, `summary.json`, completions and man pages.
 
+use entrain_base::scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -21,11 +22,8 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("cli-{name}"))
 }
 
 /// A copy of the tutorial scenario in `dir` with `edit` applied to its text.

@@ -257,9 +257,7 @@ fn mutants_of_the_shipped_inputs_end_cleanly() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(17);
     let inputs = inputs();
-    let work = std::env::temp_dir().join(format!("entrain-fuzz-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&work);
-    std::fs::create_dir_all(&work).unwrap();
+    let work = entrain_base::scratch::Scratch::new("fuzz");
     let start = Instant::now();
     let threads = 2;
     let failures: Vec<String> = std::thread::scope(|scope| {

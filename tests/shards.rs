@@ -4,6 +4,7 @@
 //! with a shard missing, unfinished or run from a scenario that has changed since, naming the
 //! shards and the command that reruns them. `tests/slurm/run.sh` does the same on a real Slurm.
 
+use entrain_base::scratch::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -36,11 +37,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-shards-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("shards-{name}"))
 }
 
 /// The tutorial's scenario with a theory study and a record of pulses added: units of three

@@ -7,6 +7,7 @@
 //! - [`search`]: bracketing, bisection (arithmetic or geometric), Brent's root finder and
 //!   Brent's minimiser.
 //! - [`check`]: range checks of input values, each naming the valid range in words.
+//! - [`scratch`]: a temporary folder for tests and examples, removed once they pass.
 //! - `ron` (feature `ron`): RON parsing with errors at line and column, and the position of a
 //!   field path in a RON text, so a value refused after parsing can still be pointed at.
 //!
@@ -32,6 +33,7 @@ pub mod grid;
 pub mod random;
 #[cfg(feature = "ron")]
 pub mod ron;
+pub mod scratch;
 pub mod search;
 
 pub use grid::Grid;

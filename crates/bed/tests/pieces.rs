@@ -187,8 +187,7 @@ fn materials_mobility_and_walls() {
 #[test]
 fn exports_read_back() {
     let bed = entrain_bed::load(common::scenario("stacked.ron")).unwrap();
-    let dir = std::env::temp_dir().join(format!("entrain-bed-export-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = entrain_base::scratch::Scratch::new("bed-export");
     let files = bed.export(dir.join("stacked")).unwrap();
     assert_eq!(files.len(), 3);
     // The CSV reads back as spheres, bit for bit (fixed first, then mobile).

@@ -155,8 +155,7 @@ fn another_seed_pours_another_bed() {
 #[test]
 fn a_poured_bed_reads_back_as_a_csv_piece() {
     let bed = mono().spec.build().unwrap();
-    let dir = std::env::temp_dir().join(format!("entrain-pour-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = entrain_base::scratch::Scratch::new("pour");
     let written = bed.export(dir.join("poured")).unwrap();
     assert!(written.iter().any(|p| p.ends_with("poured_spheres.vtp")));
     let csv = BedSpec::from_ron(

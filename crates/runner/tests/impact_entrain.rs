@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use entrain_base::scratch::Scratch;
 use entrain_contact::ContactLaw;
 use entrain_runner::RunnerError;
 use entrain_runner::context::Context;
@@ -35,11 +36,8 @@ fn spec(ctx_study: &Study) -> ImpactEntrainmentSpec {
     }
 }
 
-fn temp(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("entrain-impact-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp(tag: &str) -> Scratch {
+    Scratch::new(&format!("impact-{tag}"))
 }
 
 /// Impacts of the study's impactor (an equal steel sphere) at `cases` (aim, angle in degrees,
@@ -395,7 +393,7 @@ fn end_to_end_run_of_the_shipped_scenario() {
     for threads in [1, 2] {
         let dir = temp(&format!("threads{threads}"));
         let options = RunOptions {
-            out: Some(dir.clone()),
+            out: Some(dir.to_path_buf()),
             force: true,
             quiet: true,
             threads,

@@ -120,8 +120,7 @@ fn a_study_of_ones_own_runs_through_the_sink() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let loaded = entrain_runner::scenario::load(&root.join("scenarios/paper.ron")).unwrap();
     let ctx = &loaded.context;
-    let dir = std::env::temp_dir().join(format!("entrain-own-study-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = entrain_base::scratch::Scratch::new("own-study");
     let study = Reach {
         name: "reach".into(),
         f_over_w: vec![1.0, 2.0],
@@ -130,7 +129,7 @@ fn a_study_of_ones_own_runs_through_the_sink() {
     study.check(ctx).unwrap();
     let results = dir.join("results.csv");
     let sink = Sink::new(
-        dir.clone(),
+        dir.to_path_buf(),
         ResultsFile::open(&results, false).unwrap(),
         true,
     );
@@ -152,7 +151,7 @@ fn a_study_of_ones_own_runs_through_the_sink() {
     }
     // Resumed: the rows come back from disk, identical but for nothing (not recomputed).
     let sink = Sink::new(
-        dir.clone(),
+        dir.to_path_buf(),
         ResultsFile::open(&results, true).unwrap(),
         true,
     );

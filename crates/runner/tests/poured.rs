@@ -79,9 +79,7 @@ fn a_poured_scenario_runs_a_distribution_study_and_writes_its_bed() {
 /// this bound allows but a sorting not applied (0) or applied twice would not pass.
 #[test]
 fn a_poured_bed_takes_the_sorting_asked_for() {
-    let dir = std::env::temp_dir().join(format!("entrain-runner-pour-sort-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = entrain_base::scratch::Scratch::new("runner-pour-sort");
     let root = root().join("scenarios");
     let file = dir.join("sort.ron");
     std::fs::write(

@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use entrain_base::scratch::Scratch;
 use entrain_runner::RunnerError;
 use entrain_runner::run::{RunOptions, run};
 use entrain_runner::scenario::{Loaded, load};
@@ -13,11 +14,8 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-runner-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("runner-{name}"))
 }
 
 /// A small scenario on the paper's bed and law; `studies` is RON text.

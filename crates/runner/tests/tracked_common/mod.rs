@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use entrain_base::scratch::Scratch;
 use entrain_pivot::electromagnet::position_at;
 use entrain_pivot::exact::{End, Integrator, Options};
 use entrain_pivot::impulse::Normal;
@@ -16,11 +17,8 @@ pub fn root() -> PathBuf {
 }
 
 /// A fresh folder for one test.
-pub fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-tracked-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+pub fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("tracked-{name}"))
 }
 
 /// The paper's pocket as the scenarios build it (`scenarios/beds/paper.ron`, 7850 kg/m³,

@@ -7,17 +7,15 @@
 //! growing with σ); bit-for-bit determinism on 1 and 2 threads; bad values refused at their
 //! field with their valid range.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::*;
 use crate::scenario::{Loaded, load};
 use crate::studies::Study;
+use entrain_base::scratch::Scratch;
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-dist-{}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn dir(name: &str) -> Scratch {
+    Scratch::new(&format!("dist-{name}"))
 }
 
 const PERFECT: &str = "Inline((pieces: [(kind: HexLayer(nx: 12, ny: 12, diameter: 0.008))]))";

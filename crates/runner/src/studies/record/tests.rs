@@ -5,7 +5,7 @@
 //! files' errors with their file, line and column; the critical curve's table against the exact
 //! solver; a drive written and read back.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use entrain_pivot::{Forcing, Options, Series, Shape, critical_duration, simulate};
 
@@ -17,12 +17,10 @@ use crate::dem::with_response;
 use crate::response::Response;
 use crate::scenario::{Loaded, load};
 use crate::units::Pulse;
+use entrain_base::scratch::Scratch;
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("entrain-record-{}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn dir(name: &str) -> Scratch {
+    Scratch::new(&format!("record-{name}"))
 }
 
 /// The paper's pocket (Table 1 contact, 8 mm steel on 8 mm spheres) with `study` as its only
