@@ -149,6 +149,21 @@ impl<S: Copy + Default + Send + Sync> Contacts<S> {
         Ok(())
     }
 
+    /// [`Contacts::evaluate`] of a scene of one body: the bed and the walls, no pairs.
+    #[inline(always)]
+    pub fn evaluate_alone<L: ContactLaw<State = S>>(
+        &mut self,
+        law: &L,
+        bodies: &mut Bodies,
+        clock: (f64, f64, f64),
+        switches: (bool, bool),
+    ) -> Result<(), DemError> {
+        let (kin, load) = bodies.split();
+        let events = self.record_events.then_some(&mut self.events);
+        self.bed
+            .evaluate(law, &kin, load, clock, self.skin, switches, events)
+    }
+
     /// [`Contacts::evaluate`] on rayon: the bed's contacts and the pairs' evaluation side by
     /// side, and only the pairs' additions into the loads wait for both: one fork and join a
     /// step fewer. The errors are reported as in sequence: the bed's first. Out of line: inlined,

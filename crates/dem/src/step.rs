@@ -72,7 +72,7 @@ impl<L: ContactLaw> Engine<L> {
         self.integrator
             .kick_drift_one(bodies, energy, gravity, external, dt, self.time)?;
         self.time += dt;
-        self.evaluate(false, dt)?;
+        self.evaluate_alone(dt)?;
         if self.friction.track {
             self.friction.note(self.bodies.load[0].friction, dt);
         }
@@ -114,6 +114,26 @@ impl<L: ContactLaw> Engine<L> {
     #[inline(always)]
     fn evaluate(&mut self, fresh: bool, dt: f64) -> Result<(), DemError> {
         self.evaluate_moved(fresh, dt, None)
+    }
+
+    /// [`Engine::evaluate`] in a step of a scene of one body: the same stages with the same
+    /// arithmetic, the bed's alone. A function of its own so that the mobile pairs' code is not
+    /// in it: sharing one function with it, the lone grain's step took 1,670.8 instructions
+    /// instead of 1,627.7 (`examples/pocket_steps.rs` under callgrind).
+    #[inline(never)]
+    fn evaluate_alone(&mut self, dt: f64) -> Result<(), DemError> {
+        let track = self.energy.track();
+        let clock = (self.time, dt, dt);
+        let switches = (track, self.friction.track);
+        self.contacts
+            .evaluate_alone(&self.law, &mut self.bodies, clock, switches)?;
+        let scheme = self.integrator.scheme;
+        self.forcing
+            .apply(self.time, dt, scheme, false, &mut self.bodies.load);
+        if track {
+            self.energy.account.slip += self.bodies.load[0].slip;
+        }
+        Ok(())
     }
 
     /// [`Engine::evaluate`], told by the drift whether some body has moved half the skin since
