@@ -481,6 +481,16 @@ impl<L: ContactLaw> Engine<L> {
 
     /// [`Engine::run`]; `calm`: whether the calm region may stand for the watch's tests.
     fn run_with(&mut self, control: &RunControl, calm: bool) -> Result<Outcome, DemError> {
+        if crate::parallel::from_outside(self.bodies.len()) {
+            // The whole run on the pool, so that its steps do not hand themselves over one by
+            // one (`parallel::from_outside`).
+            return rayon::scope(|_| self.run_here(control, calm));
+        }
+        self.run_here(control, calm)
+    }
+
+    /// [`Engine::run_with`] on the thread it is called from.
+    fn run_here(&mut self, control: &RunControl, calm: bool) -> Result<Outcome, DemError> {
         let clock = std::time::Instant::now();
         let dt = self.resolve()?;
         let start = self.time;

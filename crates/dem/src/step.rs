@@ -5,6 +5,7 @@
 use entrain_contact::ContactLaw;
 
 use crate::energy::{ENERGY_CHECK_EVERY, Mechanics};
+use crate::parallel;
 use crate::{DemError, Engine};
 
 impl<L: ContactLaw> Engine<L> {
@@ -29,6 +30,14 @@ impl<L: ContactLaw> Engine<L> {
     /// `examples/pocket_steps.rs` under callgrind).
     #[inline(never)]
     fn step_many(&mut self) -> Result<(), DemError> {
+        if parallel::from_outside(self.bodies.len()) {
+            return rayon::scope(|_| self.step_many_here());
+        }
+        self.step_many_here()
+    }
+
+    /// [`Engine::step_many`] on a thread of rayon's pool, or of a scene that runs on one thread.
+    fn step_many_here(&mut self) -> Result<(), DemError> {
         let dt = self.dt();
         let gravity = self.gravity;
         let external = &self.forcing.external;

@@ -85,3 +85,50 @@ fn one_and_two_threads_agree_without_the_account_and_with_the_friction_watched()
         assert_eq!(a, c, "{mode:?} against the whole account");
     }
 }
+
+/// Stepped and run from a thread outside any pool (as a program's main thread or Python's is),
+/// where a step and a run are handed to rayon's global pool whole: the same bits as on one
+/// thread. The global pool is given two threads here (unless another test of this binary made
+/// it first, with the machine's cores), so the hand-over is what runs.
+#[test]
+fn a_scene_stepped_from_outside_the_pool_gives_the_same_bits() {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build_global();
+    let (n, steps) = (1000, 600);
+    let (a, slip_a, list_a) = run(1, n, steps);
+    let outside = std::thread::spawn(move || {
+        assert!(rayon::current_thread_index().is_none());
+        let mut e = settling_box(n);
+        for _ in 0..steps / 2 {
+            e.step().unwrap();
+        }
+        // The second half as a run of the same number of steps.
+        let dt = e.dt();
+        let control = entrain_dem::RunControl {
+            duration: (steps / 2) as f64 * dt * (1.0 - 1e-9),
+            stops: vec![],
+            watch: None,
+            record: Default::default(),
+        };
+        e.run(&control).unwrap();
+        let bits: Vec<[u64; 6]> = (0..e.len())
+            .map(|i| {
+                let (p, v) = (e.position(i).to_array(), e.velocity(i).to_array());
+                [p[0], p[1], p[2], v[0], v[1], v[2]].map(f64::to_bits)
+            })
+            .collect();
+        (bits, e.energy().slip, e.pair_stats(), e.steps())
+    });
+    let (b, slip_b, list_b, taken) = outside.join().unwrap();
+    assert_eq!(
+        taken, steps as u64,
+        "the run should take the second half's steps"
+    );
+    assert_eq!(list_a, list_b, "pairs and list builds");
+    assert_eq!(
+        a, b,
+        "one thread against the hand-over from outside the pool"
+    );
+    assert_eq!(slip_a.to_bits(), slip_b.to_bits());
+}
