@@ -10,7 +10,8 @@
 //! data-described conditions (reached λ, the crest, k pockets; fell back; at rest) and returns a
 //! typed [`Outcome`] with the records asked for. Blow-ups (non-finite state, overlap beyond 10 %
 //! of a radius, energy growing with no input) are errors naming the body, the time and the cause.
-//! Many bodies run on rayon with results identical for any thread count.
+//! Many bodies run on rayon with results identical for any thread count (called from outside
+//! rayon's pool, a step or run of many bodies goes to the global pool whole, not loop by loop).
 //!
 //! ```
 //! use entrain_contact::{Law, LinearNormal, Tension};

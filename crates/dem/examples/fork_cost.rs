@@ -1,0 +1,57 @@
+//! What a fork and join costs on this machine, the measure behind the DEM's choice of where its
+//! parallel loops fork from (`parallel::from_outside`): `rayon::join` of two equal halves of
+//! work, made from a worker of a two-thread pool and from a thread outside any pool, against
+//! the halves one after the other.
+//!
+//! `cargo run --release -p entrain-dem --example fork_cost -- 20000` (joins per case; the
+//! halves are 0, ~6 µs and ~60 µs of square roots).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+/// `n` square roots: work no core can skip.
+fn work(n: usize) -> f64 {
+    (0..n).map(|i| black_box(i as f64).sqrt()).sum()
+}
+
+/// ns per call of `f`, over `calls` calls.
+fn per_call(calls: usize, mut f: impl FnMut()) -> f64 {
+    let t = Instant::now();
+    for _ in 0..calls {
+        f();
+    }
+    t.elapsed().as_secs_f64() * 1e9 / calls as f64
+}
+
+fn main() {
+    let calls: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20_000);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("a pool of two threads");
+    // The global pool (used from outside) with two threads as well.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build_global();
+    println!("halves (sqrt calls) | in sequence | join on a worker | join from outside (ns)");
+    for half in [0, 2_000, 20_000] {
+        let calls = if half > 2_000 { calls / 10 } else { calls };
+        let serial = per_call(calls, || {
+            black_box(work(half) + work(half));
+        });
+        let inside = pool.install(|| {
+            per_call(calls, || {
+                let (a, b) = rayon::join(|| work(half), || work(half));
+                black_box(a + b);
+            })
+        });
+        let outside = per_call(calls, || {
+            let (a, b) = rayon::join(|| work(half), || work(half));
+            black_box(a + b);
+        });
+        println!("{half:>6} | {serial:>10.0} | {inside:>10.0} | {outside:>10.0}");
+    }
+}
