@@ -22,9 +22,9 @@ pub(crate) fn parallel(n: usize) -> bool {
 /// Whether a loop over `n` items would go to rayon from a thread outside its pool (a program's
 /// main thread, Python's). From there every `rayon::join` hands its work to the pool and sleeps
 /// until it is done, and is woken: ~12 µs each on this project's 2-core virtual machine,
-/// against ~2 µs for a join made on a worker (`docs/performance.md`, "Two threads"). A step or a
-/// run of many grains called from outside is therefore handed to the pool whole, once
-/// (`rayon::scope`), so that its loops fork from a worker.
+/// against ~2 µs for a join made on a worker (`docs/performance.md`, "Forks and joins"). A
+/// step or a run of many grains called from outside is therefore handed to the pool whole,
+/// once (`rayon::scope`), so that its loops fork from a worker.
 #[inline]
 pub(crate) fn from_outside(n: usize) -> bool {
     parallel(n) && rayon::current_thread_index().is_none()

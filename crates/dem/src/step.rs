@@ -36,7 +36,7 @@ impl<L: ContactLaw> Engine<L> {
         self.step_many_here()
     }
 
-    /// [`Engine::step_many`] on a thread of rayon's pool, or of a scene that runs on one thread.
+    /// [`Engine::step_many`] on the thread it is called from.
     fn step_many_here(&mut self) -> Result<(), DemError> {
         let dt = self.dt();
         let gravity = self.gravity;
