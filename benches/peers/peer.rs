@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! peer data settle10k|pile10k|settle100k FILE   # the scene → a LAMMPS data file FILE and FILE.vars
-//! peer run FILE STEPS THREADS [default] [account] # this engine from FILE: ns per mobile particle-step
+//! peer run FILE STEPS THREADS [default] [account] [outside] # this engine from FILE: ns per mobile particle-step
 //! peer grain NxN STEPS                            # one grain in the paper's pocket on an N × N bed
 //! ```
 //!
@@ -13,7 +13,10 @@
 //! the scene at 10⁵ grains after 3,000 steps. `run` uses the law LAMMPS has (spring and dashpot
 //! capped together at μ|F_n|, `Sliding::CapSum` with `CapNormal::Total`), or with `default` the
 //! benchmark's own (PFC's full dashpot); with the energy account off, as LAMMPS keeps none, or
-//! with `account` kept whole (as a Run study keeps it).
+//! with `account` kept whole (as a Run study keeps it). `run` steps inside a pool of THREADS
+//! threads, or with `outside` from the main thread with rayon's global pool of THREADS (as a
+//! program that embeds the engine, or Python, steps it: `docs/performance.md`, "Forks and
+//! joins").
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -352,17 +355,27 @@ fn main() {
             // LAMMPS keeps no energy account, so by default neither does this engine here
             // (`account` keeps the whole one, as a Run study does).
             let account = args[4..].iter().any(|a| a == "account");
+            let outside = args[4..].iter().any(|a| a == "outside");
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .expect("a pool");
+            if outside {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build_global()
+                    .expect("rayon's global pool, made before anything used it");
+            }
             let mut e = read_data(&args[1], default);
             e.set_energy(if account {
                 EnergyMode::Account
             } else {
                 EnergyMode::Off
             });
-            pool.install(|| {
+            let stepped = |f: &mut (dyn FnMut() + Send)| {
+                if outside { f() } else { pool.install(f) }
+            };
+            stepped(&mut || {
                 // The first step builds the lists: not timed (LAMMPS's setup is not either).
                 e.step().expect("stable");
                 let (t, cpu) = (Instant::now(), cpu_seconds());
@@ -373,7 +386,7 @@ fn main() {
                 let per = (steps * e.len()) as f64;
                 println!(
                     "entrain: {} mobile grains, {threads} thread(s), {steps} steps in {s:.3} s \
-                     ({cpu:.3} s CPU): {:.1} ns per mobile particle-step ({:.1} ns CPU){}{}",
+                     ({cpu:.3} s CPU): {:.1} ns per mobile particle-step ({:.1} ns CPU){}{}{}",
                     e.len(),
                     1e9 * s / per,
                     1e9 * cpu / per,
@@ -382,7 +395,12 @@ fn main() {
                         " (energy account kept)"
                     } else {
                         ""
-                    }
+                    },
+                    if outside {
+                        " (stepped from outside the pool)"
+                    } else {
+                        ""
+                    },
                 );
                 let bed: usize = (0..e.len()).map(|i| e.contacts_with_history(i)).sum();
                 eprintln!(
