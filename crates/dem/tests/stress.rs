@@ -17,26 +17,40 @@ fn with_step(fraction: f64, limit: f64) -> Scene {
     scene(1e8, 0.5, TimeStep::Unchecked(fraction * limit))
 }
 
-#[test]
-fn threshold_error_against_the_step() {
+/// The threshold gap at F/W = 5 for steps of each `fraction` of the stability limit: within the
+/// issue's 0.1 % up to 1.2 × the (safe, summed-stiffness) estimate, where the grain stays stable.
+fn threshold_error_at(fractions: &[f64]) {
     let limit = limit_of(&scene(1e8, 0.5, TimeStep::default()));
-    let fw = 5.0;
-    let mut rows = vec![];
-    for fraction in [0.01, 0.03, 0.1, 0.3, 0.5, 0.8, 1.0, 1.2] {
+    for &fraction in fractions {
         let s = with_step(fraction, limit);
-        let g = gap(&s, fw, 1e-5);
+        let g = gap(&s, 5.0, 1e-5);
         eprintln!(
             "dt = {fraction:>4} × limit ({:.2e} s): gap {g:+.3e}",
             fraction * limit
         );
-        rows.push((fraction, g));
-        // Up to 1.2 × the (safe, summed-stiffness) estimate the grain stays stable and the
-        // threshold within the 0.1 %.
         assert!(g.abs() < 1e-3, "dt = {fraction} × limit: {g:+e}");
     }
+}
+
+// The sweep is cut in three tests that the harness runs side by side: its runs cost as the
+// inverse of the step, so 10⁻² of the limit alone costs twice the rest of the sweep, and 10⁻³
+// three times as much again (77 s as one test in a fresh clone's `cargo test`).
+#[test]
+fn threshold_error_against_the_step() {
+    threshold_error_at(&[0.03, 0.1, 0.3, 0.5, 0.8, 1.0, 1.2]);
+}
+
+#[test]
+fn threshold_error_at_a_hundredth_of_the_limit() {
+    threshold_error_at(&[0.01]);
+}
+
+#[test]
+fn threshold_at_a_thousandth_of_the_limit() {
     // 10⁻³ of the limit (2.4 million steps a run): bracket the threshold instead of bisecting.
+    let limit = limit_of(&scene(1e8, 0.5, TimeStep::default()));
     let s = with_step(1e-3, limit);
-    let f = fw * s.pivot.weight;
+    let f = 5.0 * s.pivot.weight;
     let exact = reference::rectangular_duration(&s.pivot, f, 1.0).unwrap();
     let (lo, hi) = (exact * (1.0 - 2e-4), exact * (1.0 + 2e-4));
     assert!(
