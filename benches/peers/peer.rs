@@ -378,6 +378,7 @@ fn main() {
             stepped(&mut || {
                 // The first step builds the lists: not timed (LAMMPS's setup is not either).
                 e.step().expect("stable");
+                let builds = e.pair_stats().1;
                 let (t, cpu) = (Instant::now(), cpu_seconds());
                 for _ in 0..steps {
                     e.step().expect("stable");
@@ -404,9 +405,11 @@ fn main() {
                 );
                 let bed: usize = (0..e.len()).map(|i| e.contacts_with_history(i)).sum();
                 eprintln!(
-                    "  {:.2} candidate pairs and {:.2} bed and wall contacts per grain",
+                    "  {:.2} candidate pairs and {:.2} bed and wall contacts per grain; the pair \
+                     list built {} times in the timed steps",
                     e.pair_stats().0 as f64 / e.len() as f64,
-                    bed as f64 / e.len() as f64
+                    bed as f64 / e.len() as f64,
+                    e.pair_stats().1 - builds,
                 );
             });
         }

@@ -4,10 +4,34 @@
 //! the halves one after the other.
 //!
 //! `cargo run --release -p entrain-dem --example fork_cost -- 20000` (joins per case; the
-//! halves are 0, ~6 µs and ~60 µs of square roots).
+//! halves are 0, ~6 µs and ~60 µs of square roots). Last, the time one core takes to see a
+//! cache line the other has just written (half a round trip of a counter passed back and forth
+//! between two spinning threads): what any data shared by the two threads of one scene pays.
 
 use std::hint::black_box;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// ns for a write by one thread to be seen by another: a counter passed `rounds` times back and
+/// forth between two threads that spin on it, per hand-over.
+fn handover(rounds: u64) -> f64 {
+    let counter = AtomicU64::new(0);
+    let pass = |parity: u64| {
+        for k in 0..rounds {
+            let mine = 2 * k + parity;
+            while counter.load(Ordering::Acquire) != mine {
+                std::hint::spin_loop();
+            }
+            counter.store(mine + 1, Ordering::Release);
+        }
+    };
+    let t = Instant::now();
+    std::thread::scope(|s| {
+        s.spawn(|| pass(1));
+        pass(0);
+    });
+    t.elapsed().as_secs_f64() * 1e9 / (2 * rounds) as f64
+}
 
 /// `n` square roots: work no core can skip.
 fn work(n: usize) -> f64 {
@@ -54,4 +78,8 @@ fn main() {
         });
         println!("{half:>6} | {serial:>10.0} | {inside:>10.0} | {outside:>10.0}");
     }
+    println!(
+        "a cache line handed from one core to the other: {:.0} ns",
+        handover(calls as u64 * 10)
+    );
 }
