@@ -20,7 +20,7 @@ cp "$root"/benches/peers/*.in .
 [ -f settle10k.data ] || "$peer" data settle10k settle10k.data
 asroot=""
 [ "$(id -u)" = 0 ] && asroot=--allow-run-as-root
-handover() { "$fork" 2000 | tail -1 | awk '{print $(NF-1)}'; }
+handover() { "$fork" 2000 | tail -1 | sed "s/.*: \([0-9.]*\) ns/\1/"; }
 ours() { "$peer" run settle10k.data "$steps" "$1" 2>/dev/null | sed 's/.*: \([0-9.]*\) ns per.*/\1/'; }
 lammps() {
     command -v lmp >/dev/null || { echo -; return; }

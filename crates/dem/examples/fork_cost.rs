@@ -4,13 +4,43 @@
 //! the halves one after the other.
 //!
 //! `cargo run --release -p entrain-dem --example fork_cost -- 20000` (joins per case; the
-//! halves are 0, ~6 µs and ~60 µs of square roots). Last, the time one core takes to see a
-//! cache line the other has just written (half a round trip of a counter passed back and forth
-//! between two spinning threads): what any data shared by the two threads of one scene pays.
+//! halves are 0, ~6 µs and ~60 µs of square roots). Last, how long a parked thread takes to run
+//! again once unparked, and the time one core takes to see a cache line the other has just
+//! written (half a round trip of a counter passed back and forth between two spinning threads):
+//! what any data shared by the two threads of one scene pays.
 
 use std::hint::black_box;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// µs for a parked thread to run again once another unparks it, after it has slept `gap`:
+/// long enough that its vCPU may have gone idle. The median of `rounds`.
+fn wake_up(rounds: usize, gap: std::time::Duration) -> f64 {
+    let (go, ran) = (AtomicU64::new(0), AtomicU64::new(0));
+    let mut times = Vec::with_capacity(rounds);
+    std::thread::scope(|s| {
+        let sleeper = s.spawn(|| {
+            for k in 1..=rounds as u64 {
+                while go.load(Ordering::Acquire) < k {
+                    std::thread::park();
+                }
+                ran.store(k, Ordering::Release);
+            }
+        });
+        for k in 1..=rounds as u64 {
+            std::thread::sleep(gap);
+            let t = Instant::now();
+            go.store(k, Ordering::Release);
+            sleeper.thread().unpark();
+            while ran.load(Ordering::Acquire) < k {
+                std::hint::spin_loop();
+            }
+            times.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+    });
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
 
 /// ns for a write by one thread to be seen by another: a counter passed `rounds` times back and
 /// forth between two threads that spin on it, per hand-over.
@@ -78,6 +108,10 @@ fn main() {
         });
         println!("{half:>6} | {serial:>10.0} | {inside:>10.0} | {outside:>10.0}");
     }
+    println!(
+        "a parked thread woken after 1 ms asleep: {:.1} µs (median of 200)",
+        wake_up(200, std::time::Duration::from_millis(1))
+    );
     println!(
         "a cache line handed from one core to the other: {:.0} ns",
         handover(calls as u64 * 10)
