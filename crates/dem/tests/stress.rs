@@ -33,8 +33,9 @@ fn threshold_error_at(fractions: &[f64]) {
 }
 
 // The sweep is cut in three tests that the harness runs side by side: its runs cost as the
-// inverse of the step, so 10⁻² of the limit alone costs twice the rest of the sweep, and 10⁻³
-// three times as much again (77 s as one test in a fresh clone's `cargo test`).
+// inverse of the step, so 10⁻² of the limit alone costs twice the rest of the sweep, and the
+// bracket at 10⁻³ (two runs of 2.4 million steps) about as much as both (77 s as one test in a
+// fresh clone's `cargo test`, 39 s as three).
 #[test]
 fn threshold_error_against_the_step() {
     threshold_error_at(&[0.03, 0.1, 0.3, 0.5, 0.8, 1.0, 1.2]);
