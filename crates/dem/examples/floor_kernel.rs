@@ -1,18 +1,26 @@
 //! How far the engine's one-grain step is from the plainest code of the same physics: a
 //! hand-written kernel of one grain on three fixed spheres (Table 1 law, velocity Verlet, the
-//! energy account's viscous work and slip), timed against `Engine::step` in interleaved rounds.
+//! energy account's viscous work and slip), timed against `Engine::step` in interleaved rounds;
+//! and what the same kernel gives when several grains (the trials of a threshold search) are
+//! stepped side by side, one per vector lane.
 //!
 //! `cargo run --release -p entrain-dem --example floor_kernel -- 1000000` prints, round by
 //! round, the kernel's time per step, the kernel's per grain-step with two grains' steps
-//! interleaved (whether the step is bound by latency or by throughput), the engine's, and the
-//! ratio of engine to kernel. Add `floor` or `engine` after the step count to run one
-//! of them alone (for `valgrind --tool=callgrind`, less the same with 0 steps).
+//! interleaved (whether the step is bound by latency or by throughput), the same per
+//! grain-step with 2, 4 and 8 grains in lanes, the engine's, and the ratio of engine to kernel.
+//! Add `floor`, `lanes2`, `lanes4`, `lanes8` or `engine` after the step count to run one of
+//! them alone (for `valgrind --tool=callgrind`, less the same with 0 steps). The lanes pay only
+//! where the build may use wide vectors: `RUSTFLAGS="-C target-cpu=x86-64-v3"` (AVX2, four
+//! lanes an instruction) with a target folder of its own (`CARGO_TARGET_DIR=target/v3`), where
+//! the default build has SSE2's two.
 //!
 //! The kernel is a measuring stick, not a second engine: it knows three candidates, one law and
 //! no events, walls, forcing or checks beyond one finiteness test. Before timing, both settle the
 //! grain for 1 ms from the same start and must agree on its height to 1e-12 relative (the same
 //! arithmetic in a different order can differ in the last bits, and a wrong law by far more),
-//! else it exits with an error.
+//! else it exits with an error. The lanes must give each grain the bits of the kernel stepping
+//! it alone (four grains, each started at its own sideways speed, 20,000 steps), else it exits
+//! with an error too.
 
 use entrain_contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain_dem::{Engine, FixedSpheres, TimeStep};
@@ -77,6 +85,392 @@ fn run_two(
         finite &= step(one.0, one.1);
         finite &= step(two.0, two.1);
     }
+    finite
+}
+
+/// `N` numbers, one per lane: each operation is the same operation on every lane, written as a
+/// loop over the lanes that the compiler turns into vector instructions (two lanes an SSE2
+/// instruction, four with AVX2). On every lane it is the scalar operation, so a lane's bits are
+/// those of the scalar code written in the same order.
+#[derive(Clone, Copy)]
+struct V<const N: usize>([f64; N]);
+
+/// One truth value per lane, as all bits set or none: the form a vector comparison gives and a
+/// bitwise selection takes, so that no conversion stands between them (as `bool`s the four
+/// lanes took 1,040 instructions a grain-step against the scalar step's 931).
+#[derive(Clone, Copy)]
+struct M<const N: usize>([u64; N]);
+
+/// All bits for true, none for false.
+#[inline(always)]
+fn mask(b: bool) -> u64 {
+    if b { u64::MAX } else { 0 }
+}
+
+impl<const N: usize> V<N> {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        V([x; N])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        V(std::array::from_fn(|l| f(self.0[l])))
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        V(std::array::from_fn(|l| f(self.0[l], o.0[l])))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f64::sqrt)
+    }
+    /// Lane by lane, `a >= b` (false where either is NaN, as the scalar test).
+    #[inline(always)]
+    fn ge(self, o: Self) -> M<N> {
+        M(std::array::from_fn(|l| mask(self.0[l] >= o.0[l])))
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> M<N> {
+        M(std::array::from_fn(|l| mask(self.0[l] > o.0[l])))
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> M<N> {
+        M(std::array::from_fn(|l| mask(self.0[l] == o.0[l])))
+    }
+}
+
+impl<const N: usize> M<N> {
+    /// `a` where true, `b` where false.
+    #[inline(always)]
+    fn select(self, a: V<N>, b: V<N>) -> V<N> {
+        V(std::array::from_fn(|l| {
+            let m = self.0[l];
+            f64::from_bits((a.0[l].to_bits() & m) | (b.0[l].to_bits() & !m))
+        }))
+    }
+    #[inline(always)]
+    fn select3(self, a: V3<N>, b: V3<N>) -> V3<N> {
+        V3 {
+            x: self.select(a.x, b.x),
+            y: self.select(a.y, b.y),
+            z: self.select(a.z, b.z),
+        }
+    }
+    #[inline(always)]
+    fn not(self) -> Self {
+        M(self.0.map(|m| !m))
+    }
+    #[inline(always)]
+    fn and(self, o: Self) -> Self {
+        M(std::array::from_fn(|l| self.0[l] & o.0[l]))
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const N: usize> std::ops::$tr for V<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl<const N: usize> std::ops::$tr<V<N>> for f64 {
+            type Output = V<N>;
+            #[inline(always)]
+            fn $f(self, o: V<N>) -> V<N> {
+                V::splat(self).zip(o, |a, b| a $op b)
+            }
+        }
+        impl<const N: usize> std::ops::$tr<f64> for V<N> {
+            type Output = V<N>;
+            #[inline(always)]
+            fn $f(self, o: f64) -> V<N> {
+                self.zip(V::splat(o), |a, b| a $op b)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl<const N: usize> std::ops::Neg for V<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|a| -a)
+    }
+}
+
+/// A vector per lane, in the component order of glam's `DVec3` operations.
+#[derive(Clone, Copy)]
+struct V3<const N: usize> {
+    x: V<N>,
+    y: V<N>,
+    z: V<N>,
+}
+
+impl<const N: usize> V3<N> {
+    #[inline(always)]
+    fn splat(v: DVec3) -> Self {
+        V3 {
+            x: V::splat(v.x),
+            y: V::splat(v.y),
+            z: V::splat(v.z),
+        }
+    }
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(DVec3::ZERO)
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+    /// `s * self` with `s` on the left, as glam's `f64 * DVec3`.
+    #[inline(always)]
+    fn scaled(self, s: V<N>) -> Self {
+        V3 {
+            x: s * self.x,
+            y: s * self.y,
+            z: s * self.z,
+        }
+    }
+    /// `self * s` with `s` on the right, as glam's `DVec3 * f64`.
+    #[inline(always)]
+    fn times(self, s: V<N>) -> Self {
+        V3 {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+    #[inline(always)]
+    fn dot(self, o: Self) -> V<N> {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    fn cross(self, o: Self) -> Self {
+        V3 {
+            x: self.y * o.z - o.y * self.z,
+            y: self.z * o.x - o.z * self.x,
+            z: self.x * o.y - o.x * self.y,
+        }
+    }
+    #[inline(always)]
+    fn element_sum(self) -> V<N> {
+        self.x + self.y + self.z
+    }
+    #[inline(always)]
+    fn get(&self, l: usize) -> DVec3 {
+        DVec3::new(self.x.0[l], self.y.0[l], self.z.0[l])
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, v: DVec3) {
+        (self.x.0[l], self.y.0[l], self.z.0[l]) = (v.x, v.y, v.z);
+    }
+}
+
+/// `N` grains in one pocket, one per lane (the trials of a threshold search side by side:
+/// the same grain and spheres, each lane its own state).
+#[derive(Clone, Copy)]
+struct Lanes<const N: usize> {
+    position: V3<N>,
+    velocity: V3<N>,
+    spin: V3<N>,
+    force: V3<N>,
+    torque: V3<N>,
+    viscous_force: V3<N>,
+    viscous_torque: V3<N>,
+    last_drift: (V3<N>, V3<N>),
+    viscous_work: V<N>,
+    slip: V<N>,
+    open: [M<N>; 3],
+    history: [V3<N>; 3],
+}
+
+impl<const N: usize> Lanes<N> {
+    /// Every lane a copy of `g` on `near`.
+    fn new(g: &Grain, near: &[Candidate; 3]) -> Self {
+        let mut lanes = Lanes {
+            position: V3::zero(),
+            velocity: V3::zero(),
+            spin: V3::zero(),
+            force: V3::zero(),
+            torque: V3::zero(),
+            viscous_force: V3::zero(),
+            viscous_torque: V3::zero(),
+            last_drift: (V3::zero(), V3::zero()),
+            viscous_work: V::splat(0.0),
+            slip: V::splat(0.0),
+            open: [M([0; N]); 3],
+            history: [V3::zero(); 3],
+        };
+        for l in 0..N {
+            lanes.put(l, g, near);
+        }
+        lanes
+    }
+
+    /// Lane `l`'s grain and contacts; the grain's constants and the spheres' places from
+    /// `template` and `spheres`.
+    fn get(&self, l: usize, template: &Grain, spheres: &[Candidate; 3]) -> (Grain, [Candidate; 3]) {
+        let mut g = *template;
+        g.position = self.position.get(l);
+        g.velocity = self.velocity.get(l);
+        g.spin = self.spin.get(l);
+        g.force = self.force.get(l);
+        g.torque = self.torque.get(l);
+        g.viscous_force = self.viscous_force.get(l);
+        g.viscous_torque = self.viscous_torque.get(l);
+        g.last_drift = (self.last_drift.0.get(l), self.last_drift.1.get(l));
+        g.viscous_work = self.viscous_work.0[l];
+        g.slip = self.slip.0[l];
+        let mut near = *spheres;
+        for (c, n) in near.iter_mut().enumerate() {
+            n.open = self.open[c].0[l] != 0;
+            n.history = self.history[c].get(l);
+        }
+        (g, near)
+    }
+
+    /// Stores `g` and `near` as lane `l`.
+    fn put(&mut self, l: usize, g: &Grain, near: &[Candidate; 3]) {
+        self.position.set(l, g.position);
+        self.velocity.set(l, g.velocity);
+        self.spin.set(l, g.spin);
+        self.force.set(l, g.force);
+        self.torque.set(l, g.torque);
+        self.viscous_force.set(l, g.viscous_force);
+        self.viscous_torque.set(l, g.viscous_torque);
+        self.last_drift.0.set(l, g.last_drift.0);
+        self.last_drift.1.set(l, g.last_drift.1);
+        self.viscous_work.0[l] = g.viscous_work;
+        self.slip.0[l] = g.slip;
+        for (c, n) in near.iter().enumerate() {
+            self.open[c].0[l] = mask(n.open);
+            self.history[c].set(l, n.history);
+        }
+    }
+}
+
+/// `steps` steps of the `N` grains of `lanes` side by side. False when a state went
+/// non-finite.
+#[inline(never)]
+fn run_lanes<const N: usize>(
+    lanes: &mut Lanes<N>,
+    g: &Grain,
+    spheres: &[Candidate; 3],
+    steps: usize,
+) -> bool {
+    let mut finite = M([u64::MAX; N]);
+    for _ in 0..steps {
+        finite = finite.and(step_lanes(lanes, g, spheres));
+    }
+    finite.0.iter().all(|&ok| ok != 0)
+}
+
+/// [`step`] on every lane at once, its branches turned into selections: each lane's result is
+/// what `step` gives its grain alone, to the bit (`main` checks it). The grain's constants are
+/// those of `g` on every lane.
+#[inline(always)]
+fn step_lanes<const N: usize>(s: &mut Lanes<N>, g: &Grain, spheres: &[Candidate; 3]) -> M<N> {
+    let (k, c, half) = (STIFFNESS, g.damping, 0.5 * DT);
+    let splat = V::<N>::splat;
+    let gravity = V3::splat(GRAVITY);
+    let (inv_mass, inv_inertia) = (splat(g.inv_mass), splat(g.inv_inertia));
+    s.velocity = s
+        .velocity
+        .add(s.force.times(inv_mass).add(gravity).scaled(splat(half)));
+    s.spin = s.spin.add(s.torque.scaled(splat(half)).times(inv_inertia));
+    let drift = (s.velocity.scaled(splat(DT)), s.spin.scaled(splat(DT)));
+    s.position = s.position.add(drift.0);
+    let mean = (
+        s.last_drift.0.add(drift.0).scaled(splat(0.5)),
+        s.last_drift.1.add(drift.1).scaled(splat(0.5)),
+    );
+    s.viscous_work = s.viscous_work - (s.viscous_force.dot(mean.0) + s.viscous_torque.dot(mean.1));
+    s.last_drift = drift;
+    let sum = s.position.element_sum() + s.velocity.element_sum() + s.spin.element_sum();
+    let finite = M(sum.0.map(|x| mask(x.is_finite())));
+    let (mut force, mut torque) = (V3::zero(), V3::zero());
+    let (mut viscous_force, mut viscous_torque) = (V3::zero(), V3::zero());
+    let mut slip = splat(0.0);
+    let (p, v, w) = (s.position, s.velocity, s.spin);
+    for (i, n) in spheres.iter().enumerate() {
+        let d = p.sub(V3::splat(n.centre));
+        let distance2 = d.dot(d);
+        let reach = g.radius + n.radius;
+        let touching = distance2.ge(splat(reach * reach)).not();
+        let h = s.open[i].select3(s.history[i], V3::zero());
+        let distance = distance2.sqrt();
+        let overlap = reach - distance;
+        let normal = d.times(distance * (1.0 / distance2));
+        let branch = normal.scaled(-(g.radius - 0.5 * overlap));
+        let rate = -v.dot(normal);
+        let tangential = v.add(w.cross(branch)).add(normal.scaled(rate));
+        let spring = k * overlap;
+        let normal_viscous = c * rate;
+        let length2 = h.dot(h);
+        let along = h.dot(normal);
+        let spin_n = w.scaled(splat(0.5)).dot(normal);
+        let turned = h
+            .sub(normal.scaled(along))
+            .add(normal.cross(h).scaled(splat(DT)).times(spin_n));
+        let twist2 = (spin_n * DT) * (spin_n * DT);
+        let u = along * along / length2 * (1.0 + twist2) - twist2;
+        let carried = length2
+            .eq(splat(0.0))
+            .select3(h, turned.add(turned.times(0.5 * u)));
+        let trial = carried.add(tangential.times(splat(DT)));
+        let limit = FRICTION * spring;
+        let slipping = ((k * k) * trial.dot(trial)).gt(limit * limit);
+        let length = trial.dot(trial).sqrt();
+        let history = slipping.select3(trial.times(limit / k / length), trial);
+        slip = slipping
+            .and(touching)
+            .select(slip + limit * (length - limit / k), slip);
+        let shear_viscous = tangential.scaled(splat(-c));
+        let total = normal
+            .scaled(spring + normal_viscous)
+            .add(shear_viscous)
+            .sub(history.scaled(splat(k)));
+        force = touching.select3(force.add(total), force);
+        torque = touching.select3(torque.add(branch.cross(total)), torque);
+        viscous_force = touching.select3(
+            viscous_force.add(normal.scaled(normal_viscous).add(shear_viscous)),
+            viscous_force,
+        );
+        viscous_torque = touching.select3(
+            viscous_torque.add(branch.cross(shear_viscous)),
+            viscous_torque,
+        );
+        s.history[i] = touching.select3(history, s.history[i]);
+        s.open[i] = touching;
+    }
+    s.force = force;
+    s.torque = torque;
+    s.viscous_force = viscous_force;
+    s.viscous_torque = viscous_torque;
+    s.slip = s.slip + slip;
+    s.velocity = s
+        .velocity
+        .add(s.force.times(inv_mass).add(gravity).scaled(splat(half)));
+    s.spin = s.spin.add(s.torque.scaled(splat(half)).times(inv_inertia));
     finite
 }
 
@@ -227,7 +621,77 @@ fn main() -> Result<(), String> {
             "the kernel and the engine disagree ({agreement:.1e}): not the same physics"
         ));
     }
+    // The lanes start apart, and each must end where the same grain stepped alone ends, to the
+    // bit: the lanes share instructions, not arithmetic. The starts are chosen so that the
+    // selections stand in for every branch of `step`: lane 0 at rest, lane 1 pushed sideways
+    // (its contacts stick), lane 2 thrown up (they open, and close again when it lands), lane 3
+    // spun fast (they slip). The check fails if no lane slipped or no contact reopened.
+    let kicked = |l: usize| {
+        let mut one = g;
+        match l {
+            1 => one.velocity.x += 1e-3,
+            2 => one.velocity.z += 0.05,
+            3 => one.spin.y += 50.0,
+            _ => {}
+        }
+        one
+    };
+    let check = |lanes_ok: bool, ends: Vec<(Grain, [Candidate; 3])>| -> Result<(), String> {
+        let (mut slipped, mut reopened) = (false, false);
+        for (l, (end, end_near)) in ends.iter().enumerate() {
+            let (mut alone, mut alone_near) = (kicked(l), near);
+            for _ in 0..20_000 {
+                let was = alone_near.map(|n| n.open);
+                if !lanes_ok || !run(&mut alone, &mut alone_near, 1) {
+                    return Err("a grain's state went non-finite".into());
+                }
+                reopened |= (0..3).any(|c| !was[c] && alone_near[c].open);
+            }
+            slipped |= alone.slip > 0.0;
+            let same = alone.position == end.position
+                && alone.velocity == end.velocity
+                && alone.spin == end.spin
+                && alone.viscous_work == end.viscous_work
+                && alone.slip == end.slip
+                && alone_near
+                    .iter()
+                    .zip(end_near)
+                    .all(|(a, b)| a.open == b.open && a.history == b.history);
+            if !same {
+                return Err(format!("lane {l} is not the grain stepped alone"));
+            }
+        }
+        if !(slipped && reopened) {
+            return Err(format!(
+                "the lanes' check missed a branch (a slip: {slipped}, a contact reopened: \
+                 {reopened})"
+            ));
+        }
+        Ok(())
+    };
+    let mut four = Lanes::<4>::new(&g, &near);
+    for l in 0..4 {
+        four.put(l, &kicked(l), &near);
+    }
+    let ok = run_lanes(&mut four, &g, &near, 20_000);
+    check(ok, (0..4).map(|l| four.get(l, &g, &near)).collect())?;
+    println!(
+        "four lanes stepped together (at rest, pushed, thrown up, spun): each lane is its \
+         grain stepped alone, to the bit"
+    );
     match only {
+        Some("lanes2") => {
+            run_lanes(&mut Lanes::<2>::new(&g, &near), &g, &near, steps);
+            return Ok(());
+        }
+        Some("lanes4") => {
+            run_lanes(&mut Lanes::<4>::new(&g, &near), &g, &near, steps);
+            return Ok(());
+        }
+        Some("lanes8") => {
+            run_lanes(&mut Lanes::<8>::new(&g, &near), &g, &near, steps);
+            return Ok(());
+        }
         Some("floor") => {
             run(&mut g, &mut near, steps);
             return Ok(());
@@ -252,6 +716,28 @@ fn main() -> Result<(), String> {
             return Err("the kernel's state went non-finite".into());
         }
         let pair = t.elapsed().as_secs_f64() * 1e9 / steps as f64;
+        let mut lanes = [0.0; 3];
+        for (k, time) in lanes.iter_mut().enumerate() {
+            let t = std::time::Instant::now();
+            let (ok, width) = match k {
+                0 => (
+                    run_lanes(&mut Lanes::<2>::new(&g, &near), &g, &near, steps),
+                    2,
+                ),
+                1 => (
+                    run_lanes(&mut Lanes::<4>::new(&g, &near), &g, &near, steps),
+                    4,
+                ),
+                _ => (
+                    run_lanes(&mut Lanes::<8>::new(&g, &near), &g, &near, steps),
+                    8,
+                ),
+            };
+            if !ok {
+                return Err("a lane's state went non-finite".into());
+            }
+            *time = t.elapsed().as_secs_f64() * 1e9 / (steps * width) as f64;
+        }
         let t = std::time::Instant::now();
         for _ in 0..steps {
             engine.step().map_err(|e| e.to_string())?;
@@ -259,8 +745,12 @@ fn main() -> Result<(), String> {
         let full = t.elapsed().as_secs_f64() * 1e9 / steps as f64;
         println!(
             "round {round}: kernel {floor:.1} ns a step, two grains interleaved {:.1} ns a \
-             grain-step, engine {full:.1} ns (engine / kernel {:.2})",
+             grain-step, in 2/4/8 lanes {:.1}/{:.1}/{:.1} ns a grain-step, engine {full:.1} ns \
+             (engine / kernel {:.2})",
             0.5 * pair,
+            lanes[0],
+            lanes[1],
+            lanes[2],
             full / floor
         );
     }
