@@ -384,6 +384,15 @@ fn run_lanes<const N: usize>(
     finite.0.iter().all(|&ok| ok != 0)
 }
 
+/// [`run_lanes`] of `width` (2, 4 or anything else for 8) lanes, each a copy of `g` on `near`.
+fn run_width(width: usize, g: &Grain, near: &[Candidate; 3], steps: usize) -> bool {
+    match width {
+        2 => run_lanes(&mut Lanes::<2>::new(g, near), g, near, steps),
+        4 => run_lanes(&mut Lanes::<4>::new(g, near), g, near, steps),
+        _ => run_lanes(&mut Lanes::<8>::new(g, near), g, near, steps),
+    }
+}
+
 /// [`step`] on every lane at once, its branches turned into selections: each lane's result is
 /// what `step` gives its grain alone, to the bit (`main` checks it). The grain's constants are
 /// those of `g` on every lane.
@@ -680,16 +689,8 @@ fn main() -> Result<(), String> {
          grain stepped alone, to the bit"
     );
     match only {
-        Some("lanes2") => {
-            run_lanes(&mut Lanes::<2>::new(&g, &near), &g, &near, steps);
-            return Ok(());
-        }
-        Some("lanes4") => {
-            run_lanes(&mut Lanes::<4>::new(&g, &near), &g, &near, steps);
-            return Ok(());
-        }
-        Some("lanes8") => {
-            run_lanes(&mut Lanes::<8>::new(&g, &near), &g, &near, steps);
+        Some(lanes @ ("lanes2" | "lanes4" | "lanes8")) => {
+            run_width(lanes[5..].parse().unwrap_or(8), &g, &near, steps);
             return Ok(());
         }
         Some("floor") => {
@@ -717,23 +718,9 @@ fn main() -> Result<(), String> {
         }
         let pair = t.elapsed().as_secs_f64() * 1e9 / steps as f64;
         let mut lanes = [0.0; 3];
-        for (k, time) in lanes.iter_mut().enumerate() {
+        for (time, width) in lanes.iter_mut().zip([2, 4, 8]) {
             let t = std::time::Instant::now();
-            let (ok, width) = match k {
-                0 => (
-                    run_lanes(&mut Lanes::<2>::new(&g, &near), &g, &near, steps),
-                    2,
-                ),
-                1 => (
-                    run_lanes(&mut Lanes::<4>::new(&g, &near), &g, &near, steps),
-                    4,
-                ),
-                _ => (
-                    run_lanes(&mut Lanes::<8>::new(&g, &near), &g, &near, steps),
-                    8,
-                ),
-            };
-            if !ok {
+            if !run_width(width, &g, &near, steps) {
                 return Err("a lane's state went non-finite".into());
             }
             *time = t.elapsed().as_secs_f64() * 1e9 / (steps * width) as f64;
