@@ -19,8 +19,8 @@
 //! grain for 1 ms from the same start and must agree on its height to 1e-12 relative (the same
 //! arithmetic in a different order can differ in the last bits, and a wrong law by far more),
 //! else it exits with an error. The lanes must give each grain the bits of the kernel stepping
-//! it alone (four grains, each started at its own sideways speed, 20,000 steps), else it exits
-//! with an error too.
+//! it alone (four grains: at rest, pushed, thrown up and spun, 20,000 steps; and some lane must
+//! have slipped and some contact reopened), else it exits with an error too.
 
 use entrain_contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain_dem::{Engine, FixedSpheres, TimeStep};
@@ -96,8 +96,8 @@ fn run_two(
 struct V<const N: usize>([f64; N]);
 
 /// One truth value per lane, as all bits set or none: the form a vector comparison gives and a
-/// bitwise selection takes, so that no conversion stands between them (as `bool`s the four
-/// lanes took 1,040 instructions a grain-step against the scalar step's 931).
+/// bitwise selection takes, so that no conversion stands between them (as `bool`s, converted
+/// at every selection, four lanes took 107 ns a grain-step against 81 this way, default build).
 #[derive(Clone, Copy)]
 struct M<const N: usize>([u64; N]);
 
