@@ -257,6 +257,45 @@ fn studies_run_side_by_side_give_the_rows_of_one_thread_in_study_order() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn threshold_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
+    // The DEM's threshold searches side by side in vector lanes (the default) against the same
+    // searches one trial at a time (`ENTRAIN_LANES=off`), on one and two threads: every row the
+    // same but its wall time. Levels that stop a trial at the crest, at λ, and after a pocket
+    // of travel (its candidate lists made afresh on the way).
+    let dir = temp("lanes");
+    let s = scenario(&dir, |t| {
+        t.replace("vtk: true", "vtk: false")
+            .replace(
+                "levels: [Crest],",
+                "levels: [Crest, Lambda(0.27), Pockets(k: 1, theory_lambda: 1.0)],",
+            )
+            .replace("f_over_w: [1.0, 3.0],", "f_over_w: [1.0, 1.5, 3.0, 10.0],")
+    });
+    let run = |lanes: &str, threads: &str| {
+        let out_dir = dir.join(format!("out_{lanes}_{threads}"));
+        let done = Command::new(env!("CARGO_BIN_EXE_entrain"))
+            .args([
+                "run",
+                s.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ])
+            .args(["--quiet", "--threads", threads])
+            .env("ENTRAIN_LANES", lanes)
+            .current_dir(root())
+            .output()
+            .expect("the binary runs");
+        assert!(done.status.success(), "{}", text(&done.stderr));
+        rows_without_wall(&out_dir.join("results.csv"))
+    };
+    let alone = run("off", "2");
+    assert_eq!(alone.len(), 37, "{alone:?}");
+    assert_eq!(run("on", "2"), alone);
+    assert_eq!(run("on", "1"), alone);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut files = vec![];
     for e in std::fs::read_dir(dir).unwrap() {

@@ -77,6 +77,16 @@ impl<S: Copy + Default> BodyContacts<S> {
     }
 }
 
+/// A candidate of a body's list: the fixed sphere and the contact's history.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Listed<S> {
+    pub centre: DVec3,
+    pub radius: f64,
+    /// Whether the pair touched at the last evaluation (`state` is then live).
+    pub open: bool,
+    pub state: S,
+}
+
 /// The bed, the walls and every mobile body's contacts with them.
 #[derive(Debug, Clone)]
 pub(crate) struct BedContacts<S> {
@@ -162,6 +172,35 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
             })
             .sum();
         self.lists.capacity() * std::mem::size_of::<BodyContacts<S>>() + lists
+    }
+
+    /// Body i's candidates in list order (what [`crate::lanes::Lanes`] steps side by side).
+    pub fn listed(&self, i: usize) -> impl Iterator<Item = Listed<S>> + '_ {
+        self.lists[i].near.iter().map(|n| Listed {
+            centre: n.centre,
+            radius: n.radius,
+            open: n.open,
+            state: n.state,
+        })
+    }
+
+    /// Where body i's list was made.
+    pub fn listed_at(&self, i: usize) -> DVec3 {
+        self.lists[i].listed_at
+    }
+
+    /// Body i's candidates' contacts, in list order, as a step of its own would have left them.
+    pub fn set_states(&mut self, i: usize, states: impl Iterator<Item = (bool, S)>) {
+        for (n, (open, state)) in self.lists[i].near.iter_mut().zip(states) {
+            n.open = open;
+            n.state = state;
+        }
+    }
+
+    /// Makes body i's list afresh at `a`, as an evaluation does when it has drifted half the
+    /// skin (m).
+    pub fn relist(&mut self, i: usize, a: &Body, skin: f64) {
+        relist_in(&self.bed, skin, a, &mut self.lists[i]);
     }
 
     /// Every contact of body i (at `a`) open now, with its history: candidates, then walls.
@@ -297,14 +336,20 @@ fn bodies_from<L: ContactLaw, const TRACK: bool, const FRICTION: bool>(
 #[cold]
 #[inline(never)]
 fn relist<L: ContactLaw>(scene: &Scene<'_, L>, a: &Body, c: &mut BodyContacts<L::State>) {
-    let reach = a.radius + scene.bed.max_radius + scene.skin;
-    let (centres, radii) = (&scene.bed.centres, &scene.bed.radii);
+    relist_in(scene.bed, scene.skin, a, c);
+}
+
+/// [`relist`] against `bed` with the Verlet skin `skin` (m).
+fn relist_in<S: Copy + Default>(bed: &FixedSpheres, skin: f64, a: &Body, c: &mut BodyContacts<S>) {
+    let scene = (bed, skin);
+    let reach = a.radius + bed.max_radius + skin;
+    let (centres, radii) = (&bed.centres, &bed.radii);
     let old = std::mem::take(&mut c.near);
     let list = &mut c.near;
-    scene.bed.grid.query(a.position, reach, |j| {
+    scene.0.grid.query(a.position, reach, |j| {
         let (centre, radius) = (centres[j], radii[j]);
         let j = j as u32;
-        let r = a.radius + radius + scene.skin;
+        let r = a.radius + radius + scene.1;
         if (centre - a.position).length_squared() < r * r {
             let kept = old.iter().find(|n| n.open && n.index == j);
             list.push(Near {

@@ -41,6 +41,7 @@ mod engine;
 mod forcing;
 mod friction;
 mod integrate;
+pub mod lanes;
 mod pair_contacts;
 mod parallel;
 pub mod pour;

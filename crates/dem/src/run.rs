@@ -77,8 +77,9 @@ impl Sampler<'_> {
 
 /// What a run keeps while following the watched grain: its constants, worked out once, and the
 /// running largest pivot angle.
-struct Follow<'a> {
-    watch: &'a Watch,
+pub(crate) struct Follow {
+    /// The watch, the run's own copy (a lane's run outlives its caller's borrow).
+    watch: Watch,
     /// The grain's mass and moment of inertia (kg, kg m²).
     mass: f64,
     inertia: f64,
@@ -171,7 +172,7 @@ impl Calm {
 /// (~1e-16), so the answer is the one the angle gives.
 const CREST_SLACK: f64 = 1e-9;
 
-impl Follow<'_> {
+impl Follow {
     /// Whether the grain at plane coordinates (x, y) is at or past the crest, θ ≥ θ_crest, with
     /// θ = atan2(y, x) (given when it was computed). Above the axis (y > 0) both angles lie in
     /// (0, π), so y cos θ_c − x sin θ_c = r sin(θ − θ_c) has the sign of θ − θ_c: clear of the
@@ -210,14 +211,14 @@ impl Follow<'_> {
     }
 }
 
-impl Follow<'_> {
+impl Follow {
     /// Makes the calm region around the centre `p`, where the watch's tests were just made
     /// with λ = `lambda` and their results are in `out` ([`Calm`]).
     fn calm_around(&mut self, p: glam::DVec3, lambda: f64, out: &Outcome) {
         let Some(calm) = &mut self.calm else {
             return;
         };
-        let w = self.watch;
+        let w = &self.watch;
         let reach = calm.reach;
         let d = p - w.rest;
         // |p − rest|₁ anywhere in the ball is at most this (|·|₁ ≤ √3 |·|₂ ≤ 2 reach).
@@ -502,40 +503,12 @@ impl<L: ContactLaw> Engine<L> {
         let mut records = Records::default();
         self.contacts.record_events(rec.contacts);
         self.contacts.events.clear();
-        let left_distance = control.stops.iter().find_map(|s| match s {
-            Stop::Reached(Goal::LeftPocket(d)) => Some(*d),
-            _ => None,
-        });
-        let rest_rule = control.stops.iter().find_map(|s| match s {
-            Stop::AtRest {
-                speed,
-                spin,
-                duration,
-            } => Some((*speed, *spin, *duration)),
-            _ => None,
-        });
+        let rest_rule = rest_rule(&control.stops);
         self.friction.reset();
         let account = self.energy.account;
         let origin =
             self.mechanical_energy() + account.viscous + account.slip - account.external_work;
-        let mut out = Outcome {
-            reason: StopReason::TimeLimit,
-            time: 0.0,
-            steps: 0,
-            dt,
-            lambda_max: 0.0,
-            peak_reserve: 0.0,
-            energy_left: None,
-            crest_time: None,
-            pockets: 0,
-            left_pocket_time: None,
-            max_displacement: 0.0,
-            energy: account,
-            friction: None,
-            records: Records::default(),
-            wall_seconds: 0.0,
-            calm_steps: 0,
-        };
+        let mut out = Outcome::starting(dt, account);
         let mut sampler = Sampler {
             rec,
             start,
@@ -545,9 +518,65 @@ impl<L: ContactLaw> Engine<L> {
             next: f64::NEG_INFINITY,
         };
         let mut quiet_since: Option<f64> = None;
+        let mut follow = self.follow(control, calm, start, forcing_end);
+        sampler.sample(self, &mut records);
+        let last = end - 0.5 * dt;
+        let result = loop {
+            if self.time >= last {
+                break Ok(StopReason::TimeLimit);
+            }
+            if let Err(e) = self.step() {
+                break Err(e);
+            }
+            if rec.contacts && !self.contacts.events.is_empty() {
+                for mut ev in self.contacts.events.drain(..) {
+                    ev.time -= start;
+                    records.contacts.push(ev);
+                }
+            }
+            if self.time >= sampler.next {
+                sampler.sample(self, &mut records);
+            }
+            if let Some(f) = &mut follow
+                && let Some(reason) = watch_step(self, f, &control.stops, &mut out)
+            {
+                break Ok(reason);
+            }
+            if let Some(rule) = rest_rule
+                && self.time > forcing_end
+                && self.at_rest(rule, &mut quiet_since)
+            {
+                break Ok(StopReason::AtRest);
+            }
+        };
+        self.contacts.record_events(false);
+        out.reason = result?;
+        out.time = self.time - start;
+        out.steps = self.steps - start_steps;
+        out.energy = self.energy.account;
+        out.friction = self.friction_use();
+        out.records = records;
+        out.wall_seconds = clock.elapsed().as_secs_f64();
+        Ok(out)
+    }
+
+    /// What a run with `control` keeps while following its watched grain (`None` without a
+    /// watch), for a run that starts at `start` and whose forcing is over at `forcing_end`
+    /// (s, engine time); `calm`: whether the calm region may stand for the watch's tests.
+    pub(crate) fn follow(
+        &self,
+        control: &RunControl,
+        calm: bool,
+        start: f64,
+        forcing_end: f64,
+    ) -> Option<Follow> {
+        let left_distance = control.stops.iter().find_map(|s| match s {
+            Stop::Reached(Goal::LeftPocket(d)) => Some(*d),
+            _ => None,
+        });
         let (fall_margin, energy_margin) = self.margins(control.watch.as_ref());
-        let mut follow = control.watch.as_ref().map(|w| Follow {
-            watch: w,
+        control.watch.as_ref().map(|w| Follow {
+            watch: w.clone(),
             mass: self.mass(w.body),
             inertia: 1.0 / self.bodies.inv_inertia[w.body],
             crest: (w.theta_crest.cos(), w.theta_crest.sin()),
@@ -570,46 +599,7 @@ impl<L: ContactLaw> Engine<L> {
                 && !control.stops.contains(&Stop::FallingBack))
             .then(|| Calm::new(w, self.mass(w.body), self.gravity))
             .flatten(),
-        });
-        sampler.sample(self, &mut records);
-        let last = end - 0.5 * dt;
-        let result = loop {
-            if self.time >= last {
-                break Ok(StopReason::TimeLimit);
-            }
-            if let Err(e) = self.step() {
-                break Err(e);
-            }
-            if rec.contacts && !self.contacts.events.is_empty() {
-                for mut ev in self.contacts.events.drain(..) {
-                    ev.time -= start;
-                    records.contacts.push(ev);
-                }
-            }
-            if self.time >= sampler.next {
-                sampler.sample(self, &mut records);
-            }
-            if let Some(f) = &mut follow
-                && let Some(reason) = self.watch_step(f, &control.stops, &mut out)
-            {
-                break Ok(reason);
-            }
-            if let Some(rule) = rest_rule
-                && self.time > forcing_end
-                && self.at_rest(rule, &mut quiet_since)
-            {
-                break Ok(StopReason::AtRest);
-            }
-        };
-        self.contacts.record_events(false);
-        out.reason = result?;
-        out.time = self.time - start;
-        out.steps = self.steps - start_steps;
-        out.energy = self.energy.account;
-        out.friction = self.friction_use();
-        out.records = records;
-        out.wall_seconds = clock.elapsed().as_secs_f64();
-        Ok(out)
+        })
     }
 
     /// Margins that keep contact vibrations and the compliance of the crest from deciding a
@@ -641,137 +631,234 @@ impl<L: ContactLaw> Engine<L> {
             .velocity
             .iter()
             .zip(&b.angular_velocity)
-            .all(|(&v, &w)| below(v, speed) && below(w, spin));
-        if quiet {
-            let since = *quiet_since.get_or_insert(self.time);
-            self.time - since >= hold
-        } else {
-            *quiet_since = None;
-            false
-        }
+            .all(|(&v, &w)| quiet(v, w, speed, spin));
+        held(quiet, self.time, hold, quiet_since)
     }
+}
 
-    /// For [`Stop::OutOfEnergy`]: λ plus the watched grain's kinetic and stored energy over the
-    /// climb energy when that is below the goal's λ less the margin (the most λ it can still
-    /// reach), `None` while the goal is within reach. Out of line: inlined, the loads it needs
-    /// were made at every step of every run, forcing or not (~50 instructions a step).
-    #[inline(never)]
-    fn energy_left(&self, f: &Follow<'_>, lambda: f64, crossed: bool) -> Option<f64> {
-        let w = f.watch;
-        let target = if crossed { f.targets.1 } else { f.targets.0 };
-        if !target.is_finite() {
-            return None;
-        }
-        let bound = target - f.energy_margin;
-        // The kinetic energy alone first: the energy stored in contacts is never negative, and
-        // adding it, dividing by the climb and adding λ all keep the order in floating point,
-        // so when λ plus the kinetic part reaches the bound the whole reserve does too, and the
-        // contacts need not be visited.
-        let m = self.mechanics();
-        if lambda + m.body_kinetic(w.body) / w.climb_energy < bound {
-            let reserve = m.body_energy(w.body) / w.climb_energy;
-            if lambda + reserve < bound {
-                return Some(lambda + reserve);
-            }
-        }
-        None
-    }
+/// The speed, spin and hold time of the [`Stop::AtRest`] among `stops`, if one is.
+pub(crate) fn rest_rule(stops: &[Stop]) -> Option<(f64, f64, f64)> {
+    stops.iter().find_map(|s| match s {
+        Stop::AtRest {
+            speed,
+            spin,
+            duration,
+        } => Some((*speed, *spin, *duration)),
+        _ => None,
+    })
+}
 
-    /// Follows the watched grain one step; returns a stop reason when one holds.
-    #[inline]
-    fn watch_step(
-        &self,
-        f: &mut Follow<'_>,
-        stops: &[Stop],
-        out: &mut Outcome,
-    ) -> Option<StopReason> {
-        let w = f.watch;
-        let p = self.bodies.position[w.body];
-        if let Some(calm) = &f.calm
-            && calm.holds(p)
-        {
-            // No test can change what is noted, and the stops judged here read only that.
-            out.calm_steps += 1;
-            return None;
-        }
-        let before_crest = out.crest_time.is_none();
-        // The pivot angle's plane coordinates, as `Watch::theta` takes them, only while
-        // something needs them: the largest angle for `FallingBack` (kept without the angle
-        // itself, `Peak`), and the crest test once one dot product no longer clears it.
-        let mut plane = None;
-        let mut peak_now = (false, None);
-        if before_crest && f.track_max {
-            let (x, y) = w.plane(p);
-            plane = Some((x, y));
-            peak_now = f.peak.note(x, y);
-        }
-        let lambda = w.lambda(p, f.mass, self.gravity);
-        // Whether the largest λ or displacement grew: the calm region around a centre where one
-        // did is empty, so it is not worked out.
-        let mut grew = false;
-        if lambda > out.lambda_max {
-            grew = true;
-            out.lambda_max = lambda;
-            // The kinetic energy left at the highest point so far: how far above what the
-            // grain has climbed its energy goes (a continuous margin for searches).
-            let v = self.bodies.velocity[w.body];
-            let spin = self.bodies.angular_velocity[w.body];
-            out.peak_reserve = 0.5
-                * (f.mass * v.length_squared() + f.inertia * spin.length_squared())
-                / w.climb_energy;
-        }
-        if before_crest && (plane.is_some() || !f.clear_of_crest(p)) {
-            let (x, y) = *plane.get_or_insert_with(|| w.plane(p));
-            if f.past_crest(x, y, peak_now.1) {
-                out.crest_time = Some(self.time - f.start);
-            }
-        }
-        let s = (p - w.rest).dot(w.flow);
-        grew |= s > out.max_displacement;
-        out.max_displacement = out.max_displacement.max(s);
-        // Pockets passed is a step function of the largest displacement: count the midpoints
-        // it has passed since the last step.
-        while out.pockets < f.midpoints.len() && out.max_displacement >= f.midpoints[out.pockets] {
-            out.pockets += 1;
-        }
-        if let Some(d) = f.left_distance
-            && out.left_pocket_time.is_none()
-            && (p - w.rest).length() > d
-        {
-            out.left_pocket_time = Some(self.time - f.start);
-        }
-        if f.calm.is_some() && !grew {
-            f.calm_around(p, lambda, out);
-        }
-        if !f.judged {
-            return None;
-        }
-        let after_forcing = self.time > f.forcing_end;
-        for stop in stops {
-            match *stop {
-                Stop::Reached(goal) if out.reached(goal) => return Some(StopReason::Reached(goal)),
-                Stop::OutOfEnergy
-                    if after_forcing && (out.crest_time.is_none() || w.level_chain) =>
-                {
-                    if let Some(left) = self.energy_left(f, lambda, out.crest_time.is_some()) {
-                        out.energy_left = Some(left);
-                        return Some(StopReason::OutOfEnergy);
-                    }
-                }
-                // Tracked this step, so `plane` is set.
-                Stop::FallingBack
-                    if after_forcing
-                        && out.crest_time.is_none()
-                        && f.track_max
-                        && plane.is_some_and(|xy| f.peak.below(xy, peak_now, f.fall_margin)) =>
-                {
-                    return Some(StopReason::FallingBack);
-                }
-                _ => {}
-            }
-        }
-        None
+/// Whether the bodies, `quiet` now at `time`, have been quiet for `hold` (s); `quiet_since` is
+/// when they last went quiet.
+#[inline]
+pub(crate) fn held(quiet: bool, time: f64, hold: f64, quiet_since: &mut Option<f64>) -> bool {
+    if quiet {
+        let since = *quiet_since.get_or_insert(time);
+        time - since >= hold
+    } else {
+        *quiet_since = None;
+        false
     }
+}
+
+/// One body quiet: speed below `speed` and spin below `spin` (m/s, rad/s), as
+/// [`Stop::AtRest`] judges each body.
+#[inline]
+pub(crate) fn quiet(v: glam::DVec3, w: glam::DVec3, speed: f64, spin: f64) -> bool {
+    below(v, speed) && below(w, spin)
+}
+
+impl Outcome {
+    /// What a run with step `dt` has noted before its first step, its account at `account`.
+    pub(crate) fn starting(dt: f64, account: crate::EnergyAccount) -> Self {
+        Outcome {
+            reason: StopReason::TimeLimit,
+            time: 0.0,
+            steps: 0,
+            dt,
+            lambda_max: 0.0,
+            peak_reserve: 0.0,
+            energy_left: None,
+            crest_time: None,
+            pockets: 0,
+            left_pocket_time: None,
+            max_displacement: 0.0,
+            energy: account,
+            friction: None,
+            records: Records::default(),
+            wall_seconds: 0.0,
+            calm_steps: 0,
+        }
+    }
+}
+
+/// What the watch of a run reads of the state: the engine's, or one lane's of
+/// [`crate::lanes::Lanes`], so that both judge a run with the same code.
+pub(crate) trait Watched {
+    /// The time (s, engine time).
+    fn time(&self) -> f64;
+    /// Gravity (m/s²).
+    fn gravity(&self) -> glam::DVec3;
+    /// Body `i`'s centre (m).
+    fn position(&self, i: usize) -> glam::DVec3;
+    /// Body `i`'s velocity (m/s).
+    fn velocity(&self, i: usize) -> glam::DVec3;
+    /// Body `i`'s angular velocity (rad/s).
+    fn angular_velocity(&self, i: usize) -> glam::DVec3;
+    /// Body `i`'s kinetic energy (J), as [`crate::energy::Mechanics::body_kinetic`].
+    fn kinetic(&self, i: usize) -> f64;
+    /// Body `i`'s kinetic energy and the energy stored in its contacts (J), as
+    /// [`Engine::body_energy`].
+    fn kinetic_and_stored(&self, i: usize) -> f64;
+}
+
+impl<L: ContactLaw> Watched for Engine<L> {
+    #[inline(always)]
+    fn time(&self) -> f64 {
+        self.time
+    }
+    #[inline(always)]
+    fn gravity(&self) -> glam::DVec3 {
+        self.gravity
+    }
+    #[inline(always)]
+    fn position(&self, i: usize) -> glam::DVec3 {
+        self.bodies.position[i]
+    }
+    #[inline(always)]
+    fn velocity(&self, i: usize) -> glam::DVec3 {
+        self.bodies.velocity[i]
+    }
+    #[inline(always)]
+    fn angular_velocity(&self, i: usize) -> glam::DVec3 {
+        self.bodies.angular_velocity[i]
+    }
+    #[inline(always)]
+    fn kinetic(&self, i: usize) -> f64 {
+        self.mechanics().body_kinetic(i)
+    }
+    fn kinetic_and_stored(&self, i: usize) -> f64 {
+        self.mechanics().body_energy(i)
+    }
+}
+
+/// For [`Stop::OutOfEnergy`]: λ plus the watched grain's kinetic and stored energy over the
+/// climb energy when that is below the goal's λ less the margin (the most λ it can still
+/// reach), `None` while the goal is within reach. Out of line: inlined, the loads it needs
+/// were made at every step of every run, forcing or not (~50 instructions a step).
+#[inline(never)]
+fn energy_left(o: &impl Watched, f: &Follow, lambda: f64, crossed: bool) -> Option<f64> {
+    let w = &f.watch;
+    let target = if crossed { f.targets.1 } else { f.targets.0 };
+    if !target.is_finite() {
+        return None;
+    }
+    let bound = target - f.energy_margin;
+    // The kinetic energy alone first: the energy stored in contacts is never negative, and
+    // adding it, dividing by the climb and adding λ all keep the order in floating point,
+    // so when λ plus the kinetic part reaches the bound the whole reserve does too, and the
+    // contacts need not be visited.
+    if lambda + o.kinetic(w.body) / w.climb_energy < bound {
+        let reserve = o.kinetic_and_stored(w.body) / w.climb_energy;
+        if lambda + reserve < bound {
+            return Some(lambda + reserve);
+        }
+    }
+    None
+}
+
+/// Follows the watched grain one step; returns a stop reason when one holds.
+#[inline]
+pub(crate) fn watch_step(
+    o: &impl Watched,
+    f: &mut Follow,
+    stops: &[Stop],
+    out: &mut Outcome,
+) -> Option<StopReason> {
+    let w = &f.watch;
+    let p = o.position(w.body);
+    if let Some(calm) = &f.calm
+        && calm.holds(p)
+    {
+        // No test can change what is noted, and the stops judged here read only that.
+        out.calm_steps += 1;
+        return None;
+    }
+    let before_crest = out.crest_time.is_none();
+    // The pivot angle's plane coordinates, as `Watch::theta` takes them, only while
+    // something needs them: the largest angle for `FallingBack` (kept without the angle
+    // itself, `Peak`), and the crest test once one dot product no longer clears it.
+    let mut plane = None;
+    let mut peak_now = (false, None);
+    if before_crest && f.track_max {
+        let (x, y) = w.plane(p);
+        plane = Some((x, y));
+        peak_now = f.peak.note(x, y);
+    }
+    let lambda = w.lambda(p, f.mass, o.gravity());
+    // Whether the largest λ or displacement grew: the calm region around a centre where one
+    // did is empty, so it is not worked out.
+    let mut grew = false;
+    if lambda > out.lambda_max {
+        grew = true;
+        out.lambda_max = lambda;
+        // The kinetic energy left at the highest point so far: how far above what the
+        // grain has climbed its energy goes (a continuous margin for searches).
+        let v = o.velocity(w.body);
+        let spin = o.angular_velocity(w.body);
+        out.peak_reserve = 0.5 * (f.mass * v.length_squared() + f.inertia * spin.length_squared())
+            / w.climb_energy;
+    }
+    if before_crest && (plane.is_some() || !f.clear_of_crest(p)) {
+        let (x, y) = *plane.get_or_insert_with(|| w.plane(p));
+        if f.past_crest(x, y, peak_now.1) {
+            out.crest_time = Some(o.time() - f.start);
+        }
+    }
+    let s = (p - w.rest).dot(w.flow);
+    grew |= s > out.max_displacement;
+    out.max_displacement = out.max_displacement.max(s);
+    // Pockets passed is a step function of the largest displacement: count the midpoints
+    // it has passed since the last step.
+    while out.pockets < f.midpoints.len() && out.max_displacement >= f.midpoints[out.pockets] {
+        out.pockets += 1;
+    }
+    if let Some(d) = f.left_distance
+        && out.left_pocket_time.is_none()
+        && (p - w.rest).length() > d
+    {
+        out.left_pocket_time = Some(o.time() - f.start);
+    }
+    let level_chain = w.level_chain;
+    if f.calm.is_some() && !grew {
+        f.calm_around(p, lambda, out);
+    }
+    if !f.judged {
+        return None;
+    }
+    let after_forcing = o.time() > f.forcing_end;
+    for stop in stops {
+        match *stop {
+            Stop::Reached(goal) if out.reached(goal) => return Some(StopReason::Reached(goal)),
+            Stop::OutOfEnergy if after_forcing && (out.crest_time.is_none() || level_chain) => {
+                if let Some(left) = energy_left(o, f, lambda, out.crest_time.is_some()) {
+                    out.energy_left = Some(left);
+                    return Some(StopReason::OutOfEnergy);
+                }
+            }
+            // Tracked this step, so `plane` is set.
+            Stop::FallingBack
+                if after_forcing
+                    && out.crest_time.is_none()
+                    && f.track_max
+                    && plane.is_some_and(|xy| f.peak.below(xy, peak_now, f.fall_margin)) =>
+            {
+                return Some(StopReason::FallingBack);
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -782,9 +869,9 @@ mod tests {
 
     /// A `Follow` of `w` with unit mass and inertia and nothing judged: what the crest tests
     /// need of it.
-    fn follow(w: &Watch, crest: f64) -> Follow<'_> {
+    fn follow(w: &Watch, crest: f64) -> Follow {
         Follow {
-            watch: w,
+            watch: w.clone(),
             mass: 1.0,
             inertia: 1.0,
             crest: (crest.cos(), crest.sin()),

@@ -12,12 +12,7 @@ impl<L: ContactLaw> Engine<L> {
     /// One step of the chosen scheme. The first one resolves the time-step policy
     /// ([`Engine::resolve`]) and fails with its error.
     pub fn step(&mut self) -> Result<(), DemError> {
-        if !self.evaluated {
-            // Nothing is evaluated before the step is known, so this is where it is resolved.
-            self.resolve()?;
-            self.evaluate(true, self.dt())?;
-            self.evaluated = true;
-        }
+        self.prepare()?;
         if self.bodies.len() == 1 {
             return self.step_alone();
         }
@@ -92,6 +87,19 @@ impl<L: ContactLaw> Engine<L> {
         self.finish_step(dt)
     }
 
+    /// What a step does first when the loads are not those of the state (the first step, or
+    /// one after a change by hand): resolves the time-step policy and evaluates the loads.
+    #[inline(always)]
+    pub(crate) fn prepare(&mut self) -> Result<(), DemError> {
+        if !self.evaluated {
+            // Nothing is evaluated before the step is known, so this is where it is resolved.
+            self.resolve()?;
+            self.evaluate(true, self.dt())?;
+            self.evaluated = true;
+        }
+        Ok(())
+    }
+
     /// Counts the step, and now and then checks the energy for growth.
     #[inline(always)]
     fn finish_step(&mut self, dt: f64) -> Result<(), DemError> {
@@ -105,7 +113,7 @@ impl<L: ContactLaw> Engine<L> {
     /// The energy-growth check, out of the step's way.
     #[cold]
     #[inline(never)]
-    fn check_growth(&mut self, dt: f64) -> Result<(), DemError> {
+    pub(crate) fn check_growth(&mut self, dt: f64) -> Result<(), DemError> {
         let now = Mechanics {
             law: &self.law,
             bodies: &self.bodies,

@@ -189,6 +189,31 @@ impl Forcing {
         if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
             return self.at(a);
         }
+        if let Self::Pulse {
+            shape: Shape::Rectangular,
+            amplitude,
+            duration,
+        } = *self
+        {
+            // Within one piece of a rectangular pulse (no cut inside, as the general form
+            // below finds none): its one quadrature, operation for operation, without the
+            // loop over the cuts and the three evaluations of the piece, which cost a DEM
+            // step about a hundred instructions (`crates/dem/examples/lane_steps.rs`).
+            let mid = 0.5 * (a + b);
+            let clear = |cut: f64| !(cut > a && cut < b);
+            if clear(0.0) && clear(duration) && !(mid < 0.0 || mid > duration) {
+                let half = 0.5 * (b - a);
+                let f = amplitude * 1.0;
+                let total = 0.0 + half * (5.0 / 9.0 * f + 8.0 / 9.0 * f + 5.0 / 9.0 * f);
+                return total / (b - a);
+            }
+        }
+        self.mean_over_pieces(a, b)
+    }
+
+    /// [`Forcing::mean_over`] piece by piece, for b > a: each piece between the cuts by
+    /// three-point Gauss–Legendre.
+    fn mean_over_pieces(&self, a: f64, b: f64) -> f64 {
         let mut total = 0.0;
         let mut lo = a;
         let mut piece = |lo: f64, hi: f64| {
@@ -348,6 +373,43 @@ impl Forcing {
 #[cfg(test)]
 mod mean_tests {
     use super::*;
+
+    /// The rectangular pulse's shortcut gives the general form's bits, on intervals inside,
+    /// across either edge, straddling the pulse, outside it, and at the edges' neighbours.
+    #[test]
+    fn the_rectangular_shortcut_is_the_general_form_to_the_bit() {
+        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut u = move || {
+            // SplitMix64, in [0, 1).
+            x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+        };
+        let f = Forcing::rectangular(0.0371, 2.9e-3).unwrap();
+        let d = f.end();
+        let mut shortcut = 0;
+        for k in 0..200_000 {
+            let a = match k % 4 {
+                0 => (u() * 1.4 - 0.2) * d,
+                1 => d * (1.0 + (u() - 0.5) * 1e-12),
+                2 => (u() - 0.5) * 1e-12 * d,
+                _ => d - 2e-7 * u(),
+            };
+            let b = a + [2e-7, 1e-7 * u(), 3e-4 * u(), 1e-15][k % 4];
+            if b > a {
+                let (m, g) = (f.mean_over(a, b), f.mean_over_pieces(a, b));
+                assert_eq!(
+                    m.to_bits(),
+                    g.to_bits(),
+                    "[{a:e}, {b:e}]: {m:e} against {g:e}"
+                );
+                shortcut += usize::from(a > 0.0 && b < d);
+            }
+        }
+        assert!(shortcut > 10_000);
+    }
 
     /// The hinted mean is the quadrature's, to rounding, on intervals inside a piece, across
     /// samples, before, over and after the record, with fresh, carried and stale hints.

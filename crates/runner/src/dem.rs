@@ -239,6 +239,20 @@ impl<L: ContactLaw> DemScene<L> {
         record: Recorders,
         energy: EnergyMode,
     ) -> Result<(DemEngine<L>, Outcome), RunnerError> {
+        let (mut e, control) = self.prepared(pulse, stops, record, energy)?;
+        let out = e.run(&control)?;
+        Ok((e, out))
+    }
+
+    /// The engine and run control of a trial: `pulse` applied, `energy` of the account kept,
+    /// the friction watched as the scene says.
+    pub(crate) fn prepared(
+        &self,
+        pulse: &Pulse,
+        stops: Vec<Stop>,
+        record: Recorders,
+        energy: EnergyMode,
+    ) -> Result<(DemEngine<L>, RunControl), RunnerError> {
         let mut e = self.pushed(pulse)?;
         e.set_energy(energy);
         e.track_friction(self.friction);
@@ -248,8 +262,30 @@ impl<L: ContactLaw> DemScene<L> {
             watch: Some(self.watch.clone()),
             record,
         };
-        let out = e.run(&control)?;
-        Ok((e, out))
+        Ok((e, control))
+    }
+
+    /// What a threshold search for `level` reads of a trial's outcome.
+    pub(crate) fn trial_of(out: &Outcome, level: &Level) -> Trial {
+        let answer = Answer {
+            lambda: out.lambda_max,
+            crossed: out.crest_time.is_some(),
+            pockets: Some(out.pockets),
+        };
+        let reached = answer.reached(level);
+        // Stopped for want of energy before the crest, the grain may still have been rising:
+        // what it could still reach is its height; otherwise its highest point and the kinetic
+        // energy it had there.
+        let height = match out.energy_left {
+            Some(left) if out.crest_time.is_none() => left,
+            _ => out.lambda_max + out.peak_reserve,
+        };
+        Trial {
+            reached,
+            height: Some(height),
+            cleared: (reached && matches!(level, Level::Pockets { .. })).then_some(out.lambda_max),
+            friction: out.friction,
+        }
     }
 }
 
@@ -289,24 +325,10 @@ impl<L: ContactLaw> Response for DemScene<L> {
 
     fn probe(&self, pulse: &Pulse, level: &Level) -> Result<Trial, RunnerError> {
         let out = self.decide(pulse, self.stops_for(level))?;
-        let answer = Answer {
-            lambda: out.lambda_max,
-            crossed: out.crest_time.is_some(),
-            pockets: Some(out.pockets),
-        };
-        let reached = answer.reached(level);
-        // Stopped for want of energy before the crest, the grain may still have been rising:
-        // what it could still reach is its height; otherwise its highest point and the kinetic
-        // energy it had there.
-        let height = match out.energy_left {
-            Some(left) if out.crest_time.is_none() => left,
-            _ => out.lambda_max + out.peak_reserve,
-        };
-        Ok(Trial {
-            reached,
-            height: Some(height),
-            cleared: (reached && matches!(level, Level::Pockets { .. })).then_some(out.lambda_max),
-            friction: out.friction,
-        })
+        Ok(Self::trial_of(&out, level))
+    }
+
+    fn lanes(&self) -> Option<crate::lanes::LanePool<'_>> {
+        crate::lanes::LanePool::of(self)
     }
 }

@@ -24,6 +24,7 @@ pub mod cli;
 pub mod context;
 pub mod dem;
 pub mod figures;
+pub mod lanes;
 pub mod level;
 pub mod limits;
 pub mod outdir;

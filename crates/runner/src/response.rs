@@ -89,6 +89,12 @@ pub trait Response: Sync {
         1.0
     }
 
+    /// The model's trials side by side in vector lanes ([`crate::lanes::LanePool`]), where it
+    /// has them: a DEM scene the lanes step. `None`: trials run one by one.
+    fn lanes(&self) -> Option<crate::lanes::LanePool<'_>> {
+        None
+    }
+
     /// One trial of a threshold search for `level`: whether it was reached and how high the
     /// grain's energy took it. By default from [`Response::respond`], with λ as the height for
     /// the rolling models (continuous in the pulse) and none for a model that counts pockets.

@@ -130,10 +130,14 @@ impl Sink {
             .sum();
         let count = mine.iter().filter(|m| **m).count();
         let progress = self.progress(study, total, count);
+        // One unit a task: a thread never takes several units in a row while others wait (the
+        // threshold searches in lanes, `crate::lanes`, wait on their trials, so a thread with a
+        // run of them would hold the study up).
         let rows: Result<Vec<Row>, RunnerError> = units
             .par_iter()
             .zip(&weights)
             .zip(&mine)
+            .with_max_len(1)
             .filter(|(_, m)| **m)
             .map(|((u, &w), _)| {
                 let id = id(u);
