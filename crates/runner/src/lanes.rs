@@ -150,17 +150,14 @@ impl<'s> LanePool<'s> {
         impl Drop for Guard<'_, '_> {
             fn drop(&mut self) {
                 if std::thread::panicking() {
-                    let mut q = self.0.lock();
-                    q.failed = true;
-                    // Dropping their replies tells the searches.
-                    q.pending.clear();
-                    drop(q);
-                    self.0.wake.notify_all();
+                    self.0.fail();
                 }
             }
         }
         let _guard = Guard(self);
         let Ok(mut lanes) = Trials::<Reply, LANES>::new(self.template.clone()) else {
+            // `of` made the same lanes, so this does not happen; if it did, say so.
+            self.fail();
             return;
         };
         loop {
@@ -201,6 +198,16 @@ impl<'s> LanePool<'s> {
                 drop(f.tag.send(f.outcome));
             }
         }
+    }
+
+    /// A driver cannot go on: every trial queued, and every one queued later, is answered with
+    /// an error (dropping a reply tells its search).
+    fn fail(&self) {
+        let mut q = self.lock();
+        q.failed = true;
+        q.pending.clear();
+        drop(q);
+        self.wake.notify_all();
     }
 
     /// No more trials will be queued: the drivers end once their lanes are empty.
