@@ -9,18 +9,12 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use entrain::contact::glam::DVec3;
-use entrain::contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain::dem::lanes::{Lanes, M};
-use entrain::dem::scenes::hex_layer;
-use entrain::dem::{EnergyMode, Engine, ExternalForce, FixedSpheres, TimeStep};
-use entrain::pivot::Forcing;
+use entrain::dem::scenes::{hex_layer, pushed_pocket, table1_law};
+use entrain::dem::{Engine, FixedSpheres, TimeStep};
 
 fn steps(c: &mut Criterion) {
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
-        NoRolling,
-    );
+    let law = table1_law();
     let d = 0.008;
     let mut group = c.benchmark_group("dem_step_one_grain");
     for n in [10usize, 32, 100, 316] {
@@ -54,36 +48,8 @@ fn steps(c: &mut Criterion) {
 /// The grain of the 10⁴-sphere bed pushed along x by a pulse longer than any measurement (so
 /// every step evaluates its forcing, as a trial's steps do), alone and 4 and 8 side by side.
 fn lanes(c: &mut Criterion) {
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
-        NoRolling,
-    );
-    let d = 0.008;
-    let (centres, rest) = hex_layer(100, d);
-    let count = centres.len();
-    let bed = FixedSpheres::new(centres, vec![0.5 * d; count]);
-    let mut engine = Engine::new(
-        law,
-        bed,
-        DVec3::new(0.0, 0.0, -9.81),
-        TimeStep::Unchecked(2e-7),
-    );
-    engine.add_sphere(rest, 0.5 * d, 7850.0);
-    engine.set_energy(EnergyMode::Guard);
-    engine.run_for(1e-3).unwrap();
-    // Below the weight's pull into the pocket's side (0.2 W): the grain leans, never leaves.
-    let pushed = |k: usize| {
-        let mut e = engine.clone();
-        let start = e.time();
-        e.add_force(ExternalForce {
-            body: 0,
-            direction: DVec3::X,
-            history: Forcing::rectangular(0.002 * (1 + k) as f64, 1e3).unwrap(),
-            start,
-        });
-        e
-    };
+    let (engine, pushed) = pushed_pocket(100);
+    let count = engine.fixed_spheres().len();
     let mut group = c.benchmark_group("dem_step_lanes");
     group.throughput(Throughput::Elements(1));
     let mut alone = pushed(0);
@@ -91,13 +57,13 @@ fn lanes(c: &mut Criterion) {
         b.iter(|| black_box(&mut alone).step().unwrap())
     });
     group.throughput(Throughput::Elements(4));
-    let mut four = Lanes::<4>::new((0..4).map(pushed).collect()).unwrap();
+    let mut four = Lanes::<4>::new((0..4).map(&pushed).collect()).unwrap();
     let all4 = M::splat(true);
     group.bench_function(format!("{count}_fixed_4_lanes"), |b| {
         b.iter(|| black_box(&mut four).step(all4))
     });
     group.throughput(Throughput::Elements(8));
-    let mut eight = Lanes::<8>::new((0..8).map(pushed).collect()).unwrap();
+    let mut eight = Lanes::<8>::new((0..8).map(&pushed).collect()).unwrap();
     let all8 = M::splat(true);
     group.bench_function(format!("{count}_fixed_8_lanes"), |b| {
         b.iter(|| black_box(&mut eight).step(all8))

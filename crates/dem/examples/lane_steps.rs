@@ -5,46 +5,14 @@
 //! `valgrind --tool=callgrind target/release/examples/lane_steps 20000 MODE`, less the same
 //! with 0 steps, over 20,000 (× the lanes): MODE `alone`, `lanes4` or `lanes8`.
 
-use entrain_contact::{Law, LinearCoulomb, LinearNormal, LinearTangential, NoRolling, Tension};
 use entrain_dem::lanes::{Lanes, M};
-use entrain_dem::scenes::hex_layer;
-use entrain_dem::{EnergyMode, Engine, ExternalForce, FixedSpheres, TimeStep};
-use entrain_pivot::Forcing;
-use glam::DVec3;
+use entrain_dem::scenes::pushed_pocket;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(20_000);
     let mode = args.next().unwrap_or_else(|| "lanes4".into());
-    let law: LinearCoulomb = Law::new(
-        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
-        LinearTangential::new(1e8, 0.5, 0.5, true).unwrap(),
-        NoRolling,
-    );
-    let d = 0.008;
-    let (centres, rest) = hex_layer(100, d);
-    let count = centres.len();
-    let bed = FixedSpheres::new(centres, vec![0.5 * d; count]);
-    let mut engine = Engine::new(
-        law,
-        bed,
-        DVec3::new(0.0, 0.0, -9.81),
-        TimeStep::Unchecked(2e-7),
-    );
-    engine.add_sphere(rest, 0.5 * d, 7850.0);
-    engine.set_energy(EnergyMode::Guard);
-    engine.run_for(1e-3).unwrap();
-    let pushed = |k: usize| {
-        let mut e = engine.clone();
-        let start = e.time();
-        e.add_force(ExternalForce {
-            body: 0,
-            direction: DVec3::X,
-            history: Forcing::rectangular(0.002 * (1 + k) as f64, 1e3).unwrap(),
-            start,
-        });
-        e
-    };
+    let (_, pushed) = pushed_pocket(100);
     let clock = std::time::Instant::now();
     let grains = match mode.as_str() {
         "alone" => {
@@ -55,14 +23,14 @@ fn main() {
             1
         }
         "lanes8" => {
-            let mut l = Lanes::<8>::new((0..8).map(pushed).collect()).unwrap();
+            let mut l = Lanes::<8>::new((0..8).map(&pushed).collect()).unwrap();
             for _ in 0..steps {
                 assert!(!l.step(M::splat(true)).any());
             }
             8
         }
         _ => {
-            let mut l = Lanes::<4>::new((0..4).map(pushed).collect()).unwrap();
+            let mut l = Lanes::<4>::new((0..4).map(&pushed).collect()).unwrap();
             for _ in 0..steps {
                 assert!(!l.step(M::splat(true)).any());
             }

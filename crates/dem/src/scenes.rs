@@ -6,7 +6,7 @@ use entrain_contact::{
 };
 use glam::DVec3;
 
-use crate::{Engine, FixedSpheres, TimeStep, Wall};
+use crate::{EnergyMode, Engine, ExternalForce, FixedSpheres, TimeStep, Wall};
 
 const D: f64 = 0.008;
 
@@ -78,6 +78,51 @@ pub fn settling_box_with(n: usize, law: LinearCoulomb) -> Engine<LinearCoulomb> 
     }
     e.resolve().expect("valid constants");
     e
+}
+
+/// Table 1's law: linear springs of 10⁸ N/m, β = 0.5 on both dashpots, μ = 0.5, the dashpot in
+/// full while sliding.
+pub fn table1_law() -> LinearCoulomb {
+    Law::new(
+        LinearNormal::new(1e8, 0.5, Tension::Allowed).expect("valid constants"),
+        LinearTangential::new(1e8, 0.5, 0.5, true).expect("valid constants"),
+        NoRolling,
+    )
+}
+
+/// A steel grain of 8 mm settled for 1 ms (step 0.2 µs) in the pocket of [`hex_layer`] `n`,
+/// [`table1_law`], under the energy growth check alone (as a threshold search's trials run);
+/// and `trial(k)`, a copy pushed along x by 0.002 (k + 1) N, below what tips it out (0.2 W),
+/// for 10³ s (longer than any measurement): what the one-grain step and the lanes are timed
+/// and counted on.
+pub fn pushed_pocket(
+    n: usize,
+) -> (
+    Engine<LinearCoulomb>,
+    impl Fn(usize) -> Engine<LinearCoulomb>,
+) {
+    let (centres, rest) = hex_layer(n, D);
+    let count = centres.len();
+    let bed = FixedSpheres::new(centres, vec![0.5 * D; count]);
+    let gravity = DVec3::new(0.0, 0.0, -9.81);
+    let mut engine = Engine::new(table1_law(), bed, gravity, TimeStep::Unchecked(2e-7));
+    engine.add_sphere(rest, 0.5 * D, 7850.0);
+    engine.set_energy(EnergyMode::Guard);
+    engine.run_for(1e-3).expect("a resting grain is stable");
+    let settled = engine.clone();
+    let trial = move |k: usize| {
+        let mut e = settled.clone();
+        let start = e.time();
+        e.add_force(ExternalForce {
+            body: 0,
+            direction: DVec3::X,
+            history: entrain_pivot::Forcing::rectangular(0.002 * (1 + k) as f64, 1e3)
+                .expect("a valid pulse"),
+            start,
+        });
+        e
+    };
+    (engine, trial)
 }
 
 /// A flat hexagonal layer of n × n touching spheres of diameter d (m) in the plane z = 0, and the

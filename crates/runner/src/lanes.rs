@@ -118,8 +118,14 @@ impl<'s> LanePool<'s> {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
-    /// A trial's outcome, by the lanes: queued, then waited for.
+    /// A trial's outcome, by the lanes: queued, then waited for. Once the run is interrupted
+    /// no trial is queued: every search of the study is under way at once, so "the units under
+    /// way finish" would be the whole study; each stops at its next trial instead, its unit
+    /// left for `--resume` (a trial already in a lane ends first).
     fn decide(&self, pulse: &Pulse, level: &Level) -> Result<Outcome, RunnerError> {
+        if crate::interrupted() {
+            return Err(RunnerError::Interrupted);
+        }
         let (engine, control) = self.scene.prepared(
             pulse,
             self.scene.stops_for(level),

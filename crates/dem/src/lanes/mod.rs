@@ -8,7 +8,8 @@
 //! the engines of up to `N` trials (clones of one settled engine, each with its own
 //! [`crate::ExternalForce`]), steps them together, and returns every engine with its
 //! [`Outcome`] as its own `run` would have left and returned them, bit for bit
-//! (`tests/lanes.rs` checks every field over slip, reopened contacts, relisting and every stop).
+//! (`tests/lanes.rs` checks every field, over slip, travel across pockets with its relisting,
+//! and every kind of stop).
 //!
 //! What the lanes take (else [`Lanes::new`] says which part is missing, and the caller runs
 //! the engines one by one): one mobile sphere, no walls, the [`LinearCoulomb`] law under any
