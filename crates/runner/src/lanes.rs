@@ -32,9 +32,10 @@ use crate::level::{Answer, Engine, Level};
 use crate::response::{Given, Response, Trial};
 use crate::units::Pulse;
 
-/// Trials a driver steps side by side: four, one AVX2 instruction's worth of f64 (eight took
-/// fewer instructions a grain-step, 597 against 627, but a driver then waits for eight searches,
-/// and a study's last searches leave more lanes empty).
+/// Trials a driver steps side by side: four, one AVX2 instruction's worth of f64. Eight took
+/// fewer instructions a grain-step (518.7 against 548.5, `entrain-dem`'s `lane_steps`), but the
+/// main job took 3.0–3.3 s with them against ~2.5: a driver then waits for eight searches, and a
+/// study's last searches leave more lanes empty.
 pub const LANES: usize = 4;
 
 /// Searches to run at once for `drivers` drivers and `searches` searches to make: every search
@@ -96,12 +97,13 @@ impl<'s> LanePool<'s> {
     /// otherwise: its searches then run one trial at a time.
     pub fn of<L: entrain_contact::ContactLaw>(scene: &'s DemScene<L>) -> Option<Self> {
         let scene = (scene as &dyn std::any::Any).downcast_ref::<DemScene<LinearCoulomb>>()?;
-        let mut template = scene.engine.clone();
-        template.set_energy(EnergyMode::Guard);
         if scene.friction {
             return None;
         }
-        Trials::<Request, LANES>::new(template.clone()).ok()?;
+        let mut template = scene.engine.clone();
+        template.set_energy(EnergyMode::Guard);
+        // The lanes a driver will make: refused here, the searches run trial by trial.
+        Trials::<(), LANES>::new(template.clone()).ok()?;
         Some(Self {
             scene,
             template,
