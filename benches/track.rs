@@ -181,6 +181,8 @@ fn build_examples() {
         "pocket_steps",
         "--example",
         "settle_steps",
+        "--example",
+        "lane_steps",
     ]));
 }
 
@@ -197,6 +199,15 @@ fn counts(settle: bool) -> Vec<(String, f64)> {
             per_step("pocket_steps", POCKET_STEPS, &["quiet"], 1.0),
         ),
     ];
+    // A pushed grain (`lane_steps`, the scene of `dem_step_lanes`) alone and in lanes, per
+    // grain-step: the lanes are the path a threshold search's trials take.
+    for (mode, lanes) in [("alone", 1.0), ("lanes4", 4.0), ("lanes8", 8.0)] {
+        let name = match mode {
+            "alone" => "dem_step_lanes/10000_fixed_alone".to_string(),
+            _ => format!("dem_step_lanes/10000_fixed_{lanes}_lanes"),
+        };
+        out.push((name, per_step("lane_steps", POCKET_STEPS, &[mode], lanes)));
+    }
     if settle {
         let n = SETTLE_GRAINS.to_string();
         out.push((
@@ -212,8 +223,9 @@ fn counts(settle: bool) -> Vec<(String, f64)> {
     out
 }
 
-/// Criterion's median (ns) of every benchmark of `bench` it wrote estimates for.
-fn medians(bench: &str, group: &str) -> BTreeMap<String, f64> {
+/// Criterion's median (ns) of every benchmark of `bench` it wrote estimates for, per element
+/// where the benchmark gives a throughput in elements (the lanes' grain-steps).
+fn medians(bench: &str, groups: &[&str]) -> BTreeMap<String, f64> {
     run(Command::new("cargo").args([
         "bench",
         "-p",
@@ -226,6 +238,15 @@ fn medians(bench: &str, group: &str) -> BTreeMap<String, f64> {
         "--measurement-time",
         "3",
     ]));
+    let mut out = BTreeMap::new();
+    for group in groups {
+        out.extend(group_medians(group));
+    }
+    out
+}
+
+/// [`medians`] of one group, from criterion's files.
+fn group_medians(group: &str) -> BTreeMap<String, f64> {
     let dir = root().join("target/criterion").join(group);
     let mut out = BTreeMap::new();
     for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
@@ -234,7 +255,12 @@ fn medians(bench: &str, group: &str) -> BTreeMap<String, f64> {
             continue;
         };
         let json: serde_json::Value = serde_json::from_str(&text).expect("criterion's JSON");
-        if let Some(m) = json["median"]["point_estimate"].as_f64() {
+        let per = std::fs::read_to_string(entry.path().join("new/benchmark.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|b| b["throughput"]["Elements"].as_f64())
+            .unwrap_or(1.0);
+        if let Some(m) = json["median"]["point_estimate"].as_f64().map(|m| m / per) {
             let name = entry.file_name().to_string_lossy().into_owned();
             out.insert(format!("{group}/{name}"), m);
         }
@@ -290,8 +316,8 @@ fn record(with_medians: bool, keep: bool, note: String) {
             .instructions = Some(n);
     }
     if with_medians {
-        let mut all = medians("dem_step", "dem_step_one_grain");
-        all.extend(medians("dem_settle", "dem_settle_10k"));
+        let mut all = medians("dem_step", &["dem_step_one_grain", "dem_step_lanes"]);
+        all.extend(medians("dem_settle", &["dem_settle_10k"]));
         for (name, m) in all {
             let before = previous(&history, &name, false).and_then(|r| r.median_ns);
             println!("{name}: median {m:.1} ns ({})", change(m, before));

@@ -233,6 +233,78 @@ fn an_unstable_trial_fails_alone_with_the_engines_error() {
     assert!(e.contains("went unstable"), "{e}");
 }
 
+/// The paths a search's rectangular pulses from rest seldom or never take, beside them: a
+/// grain spun about the vertical (at 2,000 rad/s its contacts' histories turn more per step
+/// than the small-angle form covers, so the rescaled turn is taken), half-sine and triangular
+/// pulses and two forces at once (their engines' own quadrature, the lanes' own beside them),
+/// and a rectangular pulse starting after its run does (its interval crossing the start).
+#[test]
+fn spin_and_other_forcings_side_by_side_are_alone_to_the_bit() {
+    use entrain_dem::ExternalForce;
+    use entrain_pivot::{Forcing, Shape};
+    use glam::DVec3;
+    let s = settled(table1(1e8, 0.5));
+    let (tf, w) = (s.pivot.free_fall_time(), s.pivot.weight);
+    let with = |forces: &[(DVec3, Forcing, f64)]| {
+        let mut e = s.engine.clone();
+        let start = e.time();
+        for (direction, history, later) in forces {
+            e.add_force(ExternalForce {
+                body: 0,
+                direction: *direction,
+                history: history.clone(),
+                start: start + later * tf,
+            });
+        }
+        e
+    };
+    let rect = |f: f64, t: f64| Forcing::rectangular(f * w, t * tf).unwrap();
+    let shaped = |shape, f: f64, t: f64| Forcing::pulse(shape, f * w, t * tf).unwrap();
+    let x = s.watch.flow;
+    let mut spun = pushed(&s, 2.0 * w, 0.05 * tf);
+    spun.set_angular_velocity(0, DVec3::new(0.0, 0.0, 2e3));
+    let engines = vec![
+        pushed(&s, 2.0 * w, 0.05 * tf),
+        spun,
+        with(&[(x, shaped(Shape::HalfSine, 4.0, 0.1), 0.0)]),
+        with(&[(x, rect(10.0, 0.03), 0.013)]),
+        with(&[(x, rect(3.0, 0.05), 0.0), (DVec3::Y, rect(1.0, 0.02), 0.0)]),
+        with(&[(
+            x,
+            shaped(Shape::Triangular { peak_at: 0.3 }, 6.0, 0.05),
+            0.0,
+        )]),
+    ];
+    let control = RunControl {
+        duration: 20.0 * tf,
+        stops: stops(&s, Goal::Pockets(1)),
+        watch: Some(s.watch.clone()),
+        ..RunControl::default()
+    };
+    let controls = vec![control; engines.len()];
+    let outcomes = compare_runs::<4>(engines.clone(), controls.clone(), "other forcings");
+    assert!(outcomes.iter().all(Result::is_ok), "{outcomes:?}");
+    compare_runs::<8>(engines, controls.clone(), "other forcings");
+    // Under Table 1 a contact turned that fast slides at once, and the slider's rescale hides
+    // the turn's length. A shear spring of 1 N/m keeps the spun grain's contacts stuck for
+    // hundreds of steps while the rescaled turn is taken, so its result is seen.
+    let soft = Law::new(
+        LinearNormal::new(1e8, 0.5, Tension::Allowed).unwrap(),
+        LinearTangential::new(1.0, 0.5, 0.5, false).unwrap(),
+        NoRolling,
+    );
+    let s = settled(soft);
+    let engines: Vec<_> = [0.0, 500.0, 2e3]
+        .iter()
+        .map(|&spin| {
+            let mut e = pushed(&s, 2.0 * w, 0.05 * tf);
+            e.set_angular_velocity(0, DVec3::new(0.0, 0.0, spin));
+            e
+        })
+        .collect();
+    compare_runs::<4>(engines, controls[..3].to_vec(), "a soft shear spring");
+}
+
 /// What the lanes do not step is refused with the reason, never run wrong.
 #[test]
 fn what_the_lanes_do_not_step_is_refused() {

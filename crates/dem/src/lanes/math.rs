@@ -20,6 +20,7 @@ use glam::DVec3;
 
 /// `N` numbers, one per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
 pub struct V<const N: usize>(pub [f64; N]);
 
 /// One truth value per lane, as all bits set or none: the form a vector comparison gives and a
@@ -27,6 +28,7 @@ pub struct V<const N: usize>(pub [f64; N]);
 /// every selection, four lanes of the one-grain kernel took 107 ns a grain-step against 81 this
 /// way: `examples/floor_kernel.rs`, default build).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(32))]
 pub struct M<const N: usize>(pub [u64; N]);
 
 /// All bits for true, none for false.

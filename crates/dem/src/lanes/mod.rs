@@ -70,6 +70,7 @@ use entrain_contact::{
     Body, CapNormal, ContactError, ContactLaw, Kinematics, LinearCoulomb, PairMasses, Sliding,
     Tension,
 };
+use entrain_pivot::{Forcing as History, Shape};
 use glam::DVec3;
 
 use crate::bodies::Load;
@@ -128,6 +129,44 @@ impl<const N: usize> Slot<N> {
             open: M::splat(false),
             history: V3::zero(),
         }
+    }
+}
+
+/// Lane by lane, a rectangular pulse (read only on the lanes of [`Lanes::pulsed`]).
+#[derive(Debug, Clone, Copy)]
+struct Pulse<const N: usize> {
+    start: V<N>,
+    amplitude: V<N>,
+    duration: V<N>,
+    direction: V3<N>,
+}
+
+impl<const N: usize> Pulse<N> {
+    /// The external force at the end of a step to `time` (the engine's `Forcing::apply`, the
+    /// kick's interval half a step either side, with `Forcing::mean_over`'s rectangular
+    /// shortcut), operation for operation, on the lanes it covers: those past the pulse
+    /// (no force) and those whose interval lies inside one piece of it. The rest — an
+    /// interval across the pulse's start or end, once a run each, or a non-finite time — are
+    /// left to their engine's own code.
+    #[inline(always)]
+    fn external(&self, time: V<N>, dt: f64) -> (V3<N>, M<N>) {
+        let (before, after) = (0.5 * dt, 0.5 * dt);
+        let t = time - self.start;
+        let (a, b) = (t - before, t + after);
+        let past = a.gt(self.duration);
+        let mid = 0.5 * (a + b);
+        let zero = V::splat(0.0);
+        let across = |cut: V<N>| cut.gt(a).and(cut.lt(b));
+        let inside = b
+            .gt(a)
+            .and(across(zero).or(across(self.duration)).not())
+            .and(mid.lt(zero).or(mid.gt(self.duration)).not());
+        let half = 0.5 * (b - a);
+        let f = self.amplitude * 1.0;
+        let total = 0.0 + half * (5.0 / 9.0 * f + 8.0 / 9.0 * f + 5.0 / 9.0 * f);
+        let mean = past.select(zero, total / (b - a));
+        let external = V3::zero().add(self.direction.times(mean));
+        (external, past.or(inside))
     }
 }
 
@@ -221,6 +260,11 @@ pub struct Lanes<const N: usize> {
     listed: [usize; N],
     /// Lanes whose engine has external forces (the others never add one).
     forced: M<N>,
+    /// Lanes whose one external force is a rectangular pulse on the grain, and its start (s,
+    /// engine time), amplitude (N), duration (s) and direction: such a lane's forcing is
+    /// evaluated here, side by side, away from the pulse's two ends.
+    pulsed: M<N>,
+    pulse: Pulse<N>,
     /// Whether the lanes hold their engines' states (loaded at the first step).
     started: bool,
     /// The instruction sets found at [`Lanes::new`].
@@ -347,6 +391,13 @@ impl<const N: usize> Lanes<N> {
             slots: vec![],
             listed: [0; N],
             forced: M::splat(false),
+            pulsed: M::splat(false),
+            pulse: Pulse {
+                start: V::splat(0.0),
+                amplitude: V::splat(0.0),
+                duration: V::splat(0.0),
+                direction: V3::zero(),
+            },
             started: false,
             arch: pulp::Arch::new(),
             errors: std::array::from_fn(|_| None),
@@ -378,6 +429,24 @@ impl<const N: usize> Lanes<N> {
         self.time.0[l] = e.time;
         self.steps[l] = e.steps;
         self.forced.0[l] = mask(!e.forcing.forces.is_empty());
+        let pulse = match e.forcing.forces.as_slice() {
+            [f] if f.body == 0 => match f.history {
+                History::Pulse {
+                    shape: Shape::Rectangular,
+                    amplitude,
+                    duration,
+                } => Some((f.start, amplitude, duration, f.direction)),
+                _ => None,
+            },
+            _ => None,
+        };
+        self.pulsed.0[l] = mask(pulse.is_some());
+        if let Some((start, amplitude, duration, direction)) = pulse {
+            self.pulse.start.0[l] = start;
+            self.pulse.amplitude.0[l] = amplitude;
+            self.pulse.duration.0[l] = duration;
+            self.pulse.direction.set(l, direction);
+        }
         self.listed_at.set(l, e.contacts.bed.listed_at(0));
         let listed: Vec<_> = e.contacts.bed.listed(0).collect();
         if listed.len() > self.slots.len() {
@@ -914,17 +983,31 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
         let t2 = twist * twist;
         let u = share * (1.0 + t2) - t2;
         let small = turned.add(turned.times(0.5 * u));
-        let turned2 = turned.dot(turned);
-        let large = turned2
-            .eq(splat(0.0))
-            .select3(zero, turned.times((length2 / turned2).sqrt()));
-        let rotated = u.abs().lt(splat(1e-8)).select3(small, large);
-        let carried = length2.eq(splat(0.0)).select3(h, rotated);
+        let empty = length2.eq(splat(0.0));
+        let near = u.abs().lt(splat(1e-8));
+        // The rescaled turn (a division and a root) only where a lane takes it: in a rolling
+        // or resting contact the history stays in the tangent plane and every lane takes the
+        // small turn, and the other lanes' values are never read (nor are inactive lanes').
+        let rotated = if near.or(empty).not().and(active).any() {
+            let turned2 = turned.dot(turned);
+            let large = turned2
+                .eq(splat(0.0))
+                .select3(zero, turned.times((length2 / turned2).sqrt()));
+            near.select3(small, large)
+        } else {
+            small
+        };
+        let carried = empty.select3(h, rotated);
         let trial = carried.add(tangential.times(dt));
-        // The Coulomb slider.
+        // The Coulomb slider; its projection (two divisions and a root) only where a lane
+        // slides, for the same reason.
         let sliding = ((ks * ks) * trial.dot(trial)).gt(limit * limit);
-        let allowed = limit / ks;
-        let history = sliding.select3(trial.times(allowed / trial.dot(trial).sqrt()), trial);
+        let history = if sliding.and(active).any() {
+            let allowed = limit / ks;
+            sliding.select3(trial.times(allowed / trial.dot(trial).sqrt()), trial)
+        } else {
+            trial
+        };
         let dashpot = tangential.scaled(splat(-cs));
         let viscous = if FULL {
             dashpot
@@ -940,9 +1023,14 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
     }
     s.force = force;
     s.torque = torque;
-    // The forcing: each lane's own, by its engine's own quadrature (hinted, as in its run).
+    // The forcing: a rectangular pulse side by side; any other, and a pulse's two ends, by the
+    // lane's engine's own quadrature (hinted, as in its run).
+    let (external, covered) = s.pulse.external(s.time, c.dt);
+    let covered = covered.and(s.pulsed);
+    s.external = covered.select3(external, s.external);
+    let alone = s.forced.and(covered.not()).and(active);
     for l in 0..N {
-        if active.at(l) && s.forced.at(l) {
+        if alone.at(l) {
             let e = &mut s.engines[l];
             e.forcing.apply(
                 s.time.0[l],
