@@ -4,7 +4,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use entrain::dem::Engine;
 use entrain::dem::scenes::settling_box;
 
@@ -28,6 +28,8 @@ fn settle(c: &mut Criterion) {
     );
     let mut group = c.benchmark_group("dem_settle_10k");
     group.sample_size(10);
+    // Per particle-step (what `track` records and `docs/performance.md` compares).
+    group.throughput(Throughput::Elements(10 * n as u64));
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

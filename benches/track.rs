@@ -318,7 +318,13 @@ fn record(with_medians: bool, keep: bool, note: String) {
     if with_medians {
         let mut all = medians("dem_step", &["dem_step_one_grain", "dem_step_lanes"]);
         all.extend(medians("dem_settle", &["dem_settle_10k"]));
-        for (name, m) in all {
+        // The counted benchmarks' medians, and the settling scene's on two threads; the step
+        // at other bed sizes is in `docs/performance.md`, not in the history.
+        let counted: Vec<String> = rows.keys().cloned().collect();
+        let kept = |name: &str| {
+            counted.iter().any(|c| c == name) || name == "dem_settle_10k/2_threads_10_steps"
+        };
+        for (name, m) in all.into_iter().filter(|(n, _)| kept(n)) {
             let before = previous(&history, &name, false).and_then(|r| r.median_ns);
             println!("{name}: median {m:.1} ns ({})", change(m, before));
             rows.entry(name.clone())
