@@ -296,6 +296,48 @@ fn threshold_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn distribution_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
+    // A sampled bed's DEM thresholds: every pocket's searches share one pool's lanes, each
+    // trial in its own pocket's scene (its own bed, grain and step), the bed with a floor the
+    // lanes leave to the engines. The rows are those of the same searches one trial at a time.
+    let dir = temp("lanes_distribution");
+    let source = std::fs::read_to_string(root().join("scenarios/distribution_dem100.ron")).unwrap();
+    let scenarios = root().join("scenarios");
+    let source = source
+        .replace("Path(\"", &format!("Path(\"{}/", scenarios.display()))
+        .replace("pockets: 100", "pockets: 12")
+        .replace("seeds: 5", "seeds: 2");
+    let s = dir.join("s.ron");
+    std::fs::write(&s, source).unwrap();
+    let run = |lanes: &str, threads: &str| {
+        let out_dir = dir.join(format!("out_{lanes}_{threads}"));
+        let done = Command::new(env!("CARGO_BIN_EXE_entrain"))
+            .args([
+                "run",
+                s.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ])
+            .args(["--quiet", "--threads", threads])
+            .env("ENTRAIN_LANES", lanes)
+            .current_dir(root())
+            .output()
+            .expect("the binary runs");
+        assert!(done.status.success(), "{}", text(&done.stderr));
+        rows_without_wall(&out_dir.join("results.csv"))
+    };
+    let alone = run("off", "2");
+    let dem = alone
+        .iter()
+        .filter(|r| r.iter().any(|c| c == "dem"))
+        .count();
+    assert_eq!(dem, 24, "12 pockets, 2 levels: {alone:?}");
+    assert_eq!(run("on", "2"), alone);
+    assert_eq!(run("on", "1"), alone);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut files = vec![];
     for e in std::fs::read_dir(dir).unwrap() {

@@ -184,6 +184,11 @@ impl<S: Copy + Default + Send + Sync> BedContacts<S> {
         })
     }
 
+    /// Whether body i touched a wall at its last evaluation (a wall contact's history is open).
+    pub fn touches_a_wall(&self, i: usize) -> bool {
+        !self.lists[i].walls.is_empty()
+    }
+
     /// Where body i's list was made.
     pub fn listed_at(&self, i: usize) -> DVec3 {
         self.lists[i].listed_at

@@ -305,6 +305,106 @@ fn spin_and_other_forcings_side_by_side_are_alone_to_the_bit() {
     compare_runs::<4>(engines, controls[..3].to_vec(), "a soft shear spring");
 }
 
+/// Trials of different scenes in the same lanes (each lane its own bed, grain, mass, step and
+/// skin, as the pockets of a sampled bed are): the paper's pocket at half, full and twice its
+/// size (the step chosen for each from its own stability limit), streamed four at a time.
+#[test]
+fn trials_of_different_scenes_share_the_lanes_to_the_bit() {
+    let scenes: Vec<Scene> = [0.5, 1.0, 2.0]
+        .iter()
+        .map(|&size| {
+            let mut s = scene_with(size, table1(1e8, 0.5), TimeStep::Auto { safety: 0.8 });
+            s.engine.set_energy(EnergyMode::Guard);
+            s
+        })
+        .collect();
+    let (mut engines, mut controls) = (vec![], vec![]);
+    for (fw, t, goal) in [
+        (2.0, 0.05, Goal::Lambda(0.27)),
+        (10.0, 0.03, Goal::Pockets(1)),
+    ] {
+        for s in &scenes {
+            let tf = s.pivot.free_fall_time();
+            engines.push(pushed(s, fw * s.pivot.weight, t * tf));
+            controls.push(RunControl {
+                duration: t * tf + 50.0 * tf,
+                stops: stops(s, goal),
+                watch: Some(s.watch.clone()),
+                ..RunControl::default()
+            });
+        }
+    }
+    let dts: Vec<_> = engines.iter().map(|e| e.dt()).collect();
+    assert!(
+        dts[0] != dts[1] && dts[1] != dts[2],
+        "the scenes' steps differ: {dts:?}"
+    );
+    let outcomes = compare_runs::<4>(engines, controls, "three scenes");
+    assert!(outcomes.iter().all(Result::is_ok), "{outcomes:?}");
+}
+
+/// Plane walls: a floor under the bed that no trial reaches, and a wall across the flow 0.7 of
+/// a diameter downstream (the grain touches it at 0.2 d of travel, short of the next pocket's
+/// 0.29 d) that the harder pushes hit and bounce off (their steps on it are their
+/// engines' own), beside trials of the same scene without walls, in the same lanes.
+#[test]
+fn trials_with_walls_share_the_lanes_to_the_bit() {
+    use entrain_contact::Plane;
+    use entrain_dem::Wall;
+    let s = settled(table1(1e8, 0.5));
+    let (tf, w, d) = (s.pivot.free_fall_time(), s.pivot.weight, s.pivot.diameter);
+    let rest = s.engine.position(0);
+    let flow = s.watch.flow;
+    let floor = Wall::Plane(Plane {
+        point: rest - 2.0 * d * glam::DVec3::Z,
+        normal: glam::DVec3::Z,
+        velocity: glam::DVec3::ZERO,
+    });
+    let across = Wall::Plane(Plane {
+        point: rest + 0.7 * d * flow,
+        normal: -flow,
+        velocity: glam::DVec3::ZERO,
+    });
+    // Close enough that a long gentle push leans the grain on it, on and off.
+    let close = Wall::Plane(Plane {
+        point: rest + 0.52 * d * flow,
+        normal: -flow,
+        velocity: glam::DVec3::ZERO,
+    });
+    let with_walls = |fw: f64, t: f64, walls: &[Wall]| {
+        let mut e = pushed(&s, fw * w, t * tf);
+        for wall in walls {
+            e.add_wall(wall.clone());
+        }
+        e
+    };
+    let both = [floor.clone(), across.clone()];
+    let engines = vec![
+        with_walls(10.0, 0.03, &both),
+        with_walls(2.0, 0.05, std::slice::from_ref(&floor)),
+        with_walls(10.0, 0.03, &[]),
+        with_walls(20.0, 0.01, &both),
+        with_walls(4.0, 0.22, std::slice::from_ref(&across)),
+        with_walls(2.0, 0.05, &both),
+        with_walls(1.5, 1.0, std::slice::from_ref(&close)),
+        with_walls(3.0, 0.5, &[floor.clone(), close.clone()]),
+    ];
+    let control = RunControl {
+        duration: 20.0 * tf,
+        stops: stops(&s, Goal::Pockets(1)),
+        watch: Some(s.watch.clone()),
+        ..RunControl::default()
+    };
+    let controls = vec![control; engines.len()];
+    let outcomes = compare_runs::<4>(engines.clone(), controls.clone(), "walls");
+    let ok: Vec<_> = outcomes.iter().map(|o| o.as_ref().unwrap()).collect();
+    // The wall across stops the hard pushes short of the next pocket that the same push
+    // without walls reaches.
+    assert!(ok[2].pockets >= 1, "{:?}", ok[2]);
+    assert!(ok[0].pockets == 0 && ok[3].pockets == 0, "{ok:?}");
+    compare_runs::<2>(engines, controls, "walls");
+}
+
 /// What the lanes do not step is refused with the reason, never run wrong.
 #[test]
 fn what_the_lanes_do_not_step_is_refused() {

@@ -328,7 +328,10 @@ impl<L: ContactLaw> Response for DemScene<L> {
         Ok(Self::trial_of(&out, level))
     }
 
-    fn lanes(&self) -> Option<crate::lanes::LanePool<'_>> {
-        crate::lanes::LanePool::of(self)
+    fn in_lanes<'a>(
+        &'a self,
+        pool: &'a crate::lanes::LanePool,
+    ) -> Option<crate::lanes::InLanes<'a>> {
+        crate::lanes::InLanes::of(self, pool)
     }
 }

@@ -2,12 +2,15 @@
 //! drivers that step the waiting trials together in vector lanes (`entrain_dem::lanes`).
 //!
 //! A search is sequential: its next pulse depends on the last answer. One search cannot fill
-//! four lanes, but a study has dozens of searches (levels × forces), so [`LanePool`] is the
-//! [`Response`] that every search of a study asks: [`Response::probe`] queues the trial and
-//! waits; [`LanePool::drive`], run by one thread per core, admits queued trials into free lanes
-//! as they come and answers each search when its trial ends. Every trial's outcome is its
-//! engine's own run's, bit for bit (`entrain_dem::lanes`), so every search takes the same steps
-//! to the same answer as it would one trial at a time; only the wall time changes.
+//! four lanes, but a study has dozens of searches (levels × forces, or pockets), so every
+//! search of a study asks a [`LanePool`] through its scene's [`InLanes`], the [`Response`]
+//! whose [`Response::probe`] queues the trial and waits; [`LanePool::drive`], run by one
+//! thread per core, admits queued trials into free lanes as they come and answers each search
+//! when its trial ends. The trials in one driver's lanes may come from different scenes (the
+//! pockets of a sampled bed, each its own bed, grain and step) under the same law.
+//! [`side_by_side`] runs a study's searches so. Every trial's outcome is its engine's own
+//! run's, bit for bit (`entrain_dem::lanes`), so every search takes the same steps to the same
+//! answer as it would one trial at a time; only the wall time changes.
 //!
 //! ```
 //! use entrain_runner::lanes::{LANES, searchers};
@@ -74,28 +77,37 @@ struct Queue {
     failed: bool,
 }
 
-/// The trials of a DEM scene's threshold searches, stepped side by side by [`LanePool::drive`]
-/// (see the module's documentation).
-pub struct LanePool<'s> {
-    scene: &'s DemScene<LinearCoulomb>,
-    /// The settled engine as every trial starts from it, under the growth check alone.
-    template: DemEngine<LinearCoulomb>,
+/// The trials of a study's threshold searches, stepped side by side by [`LanePool::drive`]
+/// (see the module's documentation); the searches reach it through [`InLanes`].
+#[derive(Default)]
+pub struct LanePool {
     queue: Mutex<Queue>,
     /// Wakes a driver when a trial is queued or the pool is closed.
     wake: Condvar,
 }
 
-impl std::fmt::Debug for LanePool<'_> {
+impl std::fmt::Debug for LanePool {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LanePool").finish_non_exhaustive()
     }
 }
 
-impl<'s> LanePool<'s> {
-    /// The pool of a scene whose trials the lanes step: the [`LinearCoulomb`] law (any of the
-    /// conventions the lanes take), one grain, no walls, the friction not watched. `None`
-    /// otherwise: its searches then run one trial at a time.
-    pub fn of<L: entrain_contact::ContactLaw>(scene: &'s DemScene<L>) -> Option<Self> {
+/// A DEM scene's searches through a [`LanePool`]: the [`Response`] they ask (everything but
+/// a trial is the scene's own).
+#[derive(Debug)]
+pub struct InLanes<'a> {
+    scene: &'a DemScene<LinearCoulomb>,
+    pool: &'a LanePool,
+}
+
+impl<'a> InLanes<'a> {
+    /// `scene`'s searches through `pool`, if the lanes step its trials: the [`LinearCoulomb`]
+    /// law (any of the conventions the lanes take), one grain, no walls, the friction not
+    /// watched. `None` otherwise: its searches then run one trial at a time.
+    pub fn of<L: entrain_contact::ContactLaw>(
+        scene: &'a DemScene<L>,
+        pool: &'a LanePool,
+    ) -> Option<Self> {
         let scene = (scene as &dyn std::any::Any).downcast_ref::<DemScene<LinearCoulomb>>()?;
         if scene.friction {
             return None;
@@ -103,13 +115,59 @@ impl<'s> LanePool<'s> {
         let mut template = scene.engine.clone();
         template.set_energy(EnergyMode::Guard);
         // The lanes a driver will make: refused here, the searches run trial by trial.
-        Trials::<(), LANES>::new(template.clone()).ok()?;
-        Some(Self {
-            scene,
-            template,
-            queue: Mutex::new(Queue::default()),
-            wake: Condvar::new(),
-        })
+        Trials::<(), LANES>::new(template).ok()?;
+        Some(Self { scene, pool })
+    }
+}
+
+/// Whether the DEM scenes of `law` can have their trials in lanes: its law is
+/// [`LinearCoulomb`]. (A scene may still be refused, [`InLanes::of`]; its searches then run
+/// trial by trial.) A study asks before it starts the many search threads lanes need.
+pub fn law_has_lanes(law: &entrain_contact::LawSpec) -> bool {
+    struct Kind;
+    impl entrain_contact::LawVisitor for Kind {
+        type Output = bool;
+        fn visit<L: entrain_contact::ContactLaw>(self, _: L) -> bool {
+            std::any::TypeId::of::<L>() == std::any::TypeId::of::<LinearCoulomb>()
+        }
+    }
+    law.build(Kind).unwrap_or(false)
+}
+
+/// Runs `searches` (a study's searches, each asking its scene's [`InLanes`] of `pool`) on a
+/// thread pool of their own, [`searchers`] threads for `count` searches, while one driver a
+/// thread of the current pool steps their trials; the pool is closed when they end.
+pub fn side_by_side<R: Send>(
+    pool: &LanePool,
+    count: usize,
+    searches: impl FnOnce() -> Result<R, RunnerError> + Send,
+) -> Result<R, RunnerError> {
+    let drivers = rayon::current_num_threads();
+    let threads = rayon::ThreadPoolBuilder::new()
+        .num_threads(searchers(drivers, count))
+        .build();
+    std::thread::scope(|s| {
+        let running: Vec<_> = (0..drivers).map(|_| s.spawn(|| pool.drive())).collect();
+        let found = match threads {
+            Ok(t) => t.install(searches),
+            // No threads of their own: the searches share the current pool's.
+            Err(_) => searches(),
+        };
+        pool.close();
+        let failed = running.into_iter().any(|d| d.join().is_err());
+        if failed && found.is_ok() {
+            return Err(RunnerError::Unsupported(
+                "a DEM lane driver failed after its searches ended".into(),
+            ));
+        }
+        found
+    })
+}
+
+impl LanePool {
+    /// An empty pool.
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// The queue, whatever a panicking thread left in it (every change to it is one push, pop
@@ -124,13 +182,18 @@ impl<'s> LanePool<'s> {
     /// no trial is queued: every search of the study is under way at once, so "the units under
     /// way finish" would be the whole study; each stops at its next trial instead, its unit
     /// left for `--resume` (a trial already in a lane ends first).
-    fn decide(&self, pulse: &Pulse, level: &Level) -> Result<Outcome, RunnerError> {
+    fn decide(
+        &self,
+        scene: &DemScene<LinearCoulomb>,
+        pulse: &Pulse,
+        level: &Level,
+    ) -> Result<Outcome, RunnerError> {
         if crate::interrupted() {
             return Err(RunnerError::Interrupted);
         }
-        let (engine, control) = self.scene.prepared(
+        let (engine, control) = scene.prepared(
             pulse,
-            self.scene.stops_for(level),
+            scene.stops_for(level),
             Recorders::default(),
             EnergyMode::Guard,
         )?;
@@ -154,8 +217,8 @@ impl<'s> LanePool<'s> {
     /// thread per core calls it while the searches run.
     pub fn drive(&self) {
         // A panic here must not leave searches waiting on trials no one will run.
-        struct Guard<'a, 's>(&'a LanePool<'s>);
-        impl Drop for Guard<'_, '_> {
+        struct Guard<'a>(&'a LanePool);
+        impl Drop for Guard<'_> {
             fn drop(&mut self) {
                 if std::thread::panicking() {
                     self.0.fail();
@@ -163,27 +226,35 @@ impl<'s> LanePool<'s> {
             }
         }
         let _guard = Guard(self);
-        let Ok(mut lanes) = Trials::<Reply, LANES>::new(self.template.clone()) else {
-            // `of` made the same lanes, so this does not happen; if it did, say so.
-            self.fail();
-            return;
-        };
+        // Made from the first trial: its law and gravity are every trial's that the lanes take.
+        let mut made: Option<Trials<Reply, LANES>> = None;
         loop {
-            let mut refused = vec![];
+            let mut refused: Vec<(DemEngine<LinearCoulomb>, RunControl, Reply)> = vec![];
             {
                 let mut q = self.lock();
                 loop {
-                    while lanes.free() > 0
+                    while made.as_ref().is_none_or(|l| l.free() > 0)
                         && let Some(r) = q.pending.pop_front()
                     {
+                        let lanes = match &mut made {
+                            Some(l) => l,
+                            None => match Trials::new(r.engine.clone()) {
+                                Ok(l) => made.insert(l),
+                                Err(_) => {
+                                    refused.push((r.engine, r.control, r.reply));
+                                    continue;
+                                }
+                            },
+                        };
                         match lanes.admit(r.engine, r.control, r.reply) {
                             Ok(None) => {}
                             // A search that has gone (an error elsewhere) no longer listens.
                             Ok(Some(f)) => drop(f.tag.send(f.outcome)),
-                            Err(r) => refused.push(r),
+                            Err(r) => refused.push((r.engine, r.control, r.tag)),
                         }
                     }
-                    if !lanes.is_idle() || !refused.is_empty() {
+                    let idle = made.as_ref().is_none_or(|l| l.is_idle());
+                    if !idle || !refused.is_empty() {
                         break;
                     }
                     if q.closed || q.failed {
@@ -195,11 +266,13 @@ impl<'s> LanePool<'s> {
                         .unwrap_or_else(std::sync::PoisonError::into_inner);
                 }
             }
-            // Every trial is the scene's engine pushed, as the template is, so none is refused
-            // unless that changes; one that is runs alone, to the same outcome.
-            for mut r in refused {
-                drop(r.tag.send(r.engine.run(&r.control)));
+            // `InLanes::of` admits only scenes whose trials the lanes take, so none is refused
+            // unless a study mixes laws or gravities; one that is runs alone, to the same
+            // outcome.
+            for (mut engine, control, reply) in refused {
+                drop(reply.send(engine.run(&control)));
             }
+            let Some(lanes) = &mut made else { continue };
             // While a lane is free, come back now and then for trials queued meanwhile.
             let steps = if lanes.free() > 0 { 256 } else { usize::MAX };
             for f in lanes.advance(steps) {
@@ -230,7 +303,7 @@ fn driver_failed() -> RunnerError {
     RunnerError::Unsupported("a DEM lane driver failed while the trial waited".into())
 }
 
-impl Response for LanePool<'_> {
+impl Response for InLanes<'_> {
     fn engine(&self) -> Engine {
         Engine::Dem
     }
@@ -252,7 +325,7 @@ impl Response for LanePool<'_> {
     }
 
     fn probe(&self, pulse: &Pulse, level: &Level) -> Result<Trial, RunnerError> {
-        let out = self.decide(pulse, level)?;
+        let out = self.pool.decide(self.scene, pulse, level)?;
         Ok(DemScene::<LinearCoulomb>::trial_of(&out, level))
     }
 }

@@ -89,9 +89,14 @@ pub trait Response: Sync {
         1.0
     }
 
-    /// The model's trials side by side in vector lanes ([`crate::lanes::LanePool`]), where it
-    /// has them: a DEM scene the lanes step. `None`: trials run one by one.
-    fn lanes(&self) -> Option<crate::lanes::LanePool<'_>> {
+    /// The model's trials side by side in the vector lanes of `pool`
+    /// ([`crate::lanes::InLanes`]), where it has them: a DEM scene the lanes step. `None`:
+    /// trials run one by one.
+    fn in_lanes<'a>(
+        &'a self,
+        pool: &'a crate::lanes::LanePool,
+    ) -> Option<crate::lanes::InLanes<'a>> {
+        let _ = pool;
         None
     }
 

@@ -14,6 +14,7 @@
 use entrain_contact::ContactLaw;
 use entrain_runner::RunnerError;
 use entrain_runner::dem::{DemScene, SceneUser, with_scene};
+use entrain_runner::lanes::LanePool;
 use entrain_runner::level::Level;
 use entrain_runner::response::{Exact, Given, Response};
 use entrain_runner::search::{bracket_and_bisect, threshold};
@@ -131,14 +132,15 @@ fn side_by_side<L: ContactLaw>(
         threshold(model, ctx.pulse, &level, given, guess, tol)
     };
     let alone: Vec<_> = points.iter().map(|&p| search(scene, p)).collect();
-    let pool = scene.lanes().expect("the paper's scene has lanes");
+    let pool = LanePool::new();
+    let lanes = scene.in_lanes(&pool).expect("the paper's scene has lanes");
     let together: Vec<_> = std::thread::scope(|s| {
         let driver = s.spawn(|| pool.drive());
         let searches: Vec<_> = points
             .iter()
             .map(|&p| {
-                let pool = &pool;
-                s.spawn(move || search(pool, p))
+                let lanes = &lanes;
+                s.spawn(move || search(lanes, p))
             })
             .collect();
         let found: Vec<_> = searches.into_iter().map(|h| h.join().unwrap()).collect();
@@ -155,7 +157,7 @@ fn side_by_side<L: ContactLaw>(
         friction: true,
         ..scene.clone()
     };
-    assert!(watched.lanes().is_none());
+    assert!(watched.in_lanes(&pool).is_none());
     Ok(())
 }
 

@@ -1,18 +1,20 @@
-//! Trials side by side: up to `N` runs of one grain on the same fixed bed, one per vector lane,
-//! each with its own forcing, stops and candidate list, each giving the bits of
-//! [`Engine::run`] on its own engine.
+//! Trials side by side: up to `N` runs of one grain each on a fixed bed, one per vector lane,
+//! each with its own forcing, stops and candidate list (and its own bed, grain and step, if
+//! they differ), each giving the bits of [`Engine::run`] on its own engine.
 //!
 //! A threshold search asks one question many times over: given this pulse, what does the grain
 //! do? The trials differ only in their pulses, so their steps are the same operations on
 //! different numbers — what vector instructions do at no extra cost per lane. [`Lanes`] takes
 //! the engines of up to `N` trials (clones of one settled engine, each with its own
-//! [`crate::ExternalForce`]), steps them together, and returns every engine with its
+//! [`crate::ExternalForce`]; or the engines of other scenes under the same law and gravity,
+//! such as the pockets of a sampled bed), steps them together, and returns every engine with its
 //! [`Outcome`] as its own `run` would have left and returned them, bit for bit
 //! (`tests/lanes.rs` checks every field, over slip, travel across pockets with its relisting,
 //! and every kind of stop).
 //!
 //! What the lanes take (else [`Lanes::new`] says which part is missing, and the caller runs
-//! the engines one by one): one mobile sphere, no walls, the [`LinearCoulomb`] law under any
+//! the engines one by one): one mobile sphere, plane walls only (a step in which a lane's grain
+//! touches a wall, or left one, is that lane's engine's own step), the [`LinearCoulomb`] law under any
 //! of its tension and cap-normal conventions and its full or no dashpot while sliding (not the
 //! capped sum), velocity Verlet, the energy account cut to its growth check or off
 //! ([`EnergyMode::Guard`], [`EnergyMode::Off`]), no friction watch, no orientation and nothing
@@ -149,7 +151,7 @@ impl<const N: usize> Pulse<N> {
     /// interval across the pulse's start or end, once a run each, or a non-finite time — are
     /// left to their engine's own code.
     #[inline(always)]
-    fn external(&self, time: V<N>, dt: f64) -> (V3<N>, M<N>) {
+    fn external(&self, time: V<N>, dt: V<N>) -> (V3<N>, M<N>) {
         let (before, after) = (0.5 * dt, 0.5 * dt);
         let t = time - self.start;
         let (a, b) = (t - before, t + after);
@@ -173,21 +175,28 @@ impl<const N: usize> Pulse<N> {
 /// The law's constants, the same on every lane.
 #[derive(Debug, Clone, Copy)]
 struct Constants {
-    dt: f64,
     gravity: DVec3,
-    radius: f64,
-    inv_mass: f64,
-    inv_inertia: f64,
-    skin: f64,
     /// Normal and shear stiffness (N/m), friction coefficient.
     kn: f64,
     ks: f64,
     mu: f64,
-    /// The dashpot coefficients against the fixed bed (N s/m), as the engine works them out.
-    cn: f64,
-    cs: f64,
     /// Whether the external work is summed and the growth check made ([`EnergyMode::Guard`]).
     guard: bool,
+}
+
+/// Lane by lane, what each lane's engine has of its own: its step (s), its grain's radius,
+/// inverse mass and inverse inertia, its candidate lists' skin, and the dashpot coefficients
+/// against the fixed bed (N s/m) its engine works out from the grain's mass. Per lane, so that
+/// trials of other scenes (other pockets, grains or steps) share the lanes.
+#[derive(Debug, Clone, Copy)]
+struct Grain<const N: usize> {
+    dt: V<N>,
+    radius: V<N>,
+    inv_mass: V<N>,
+    inv_inertia: V<N>,
+    skin: V<N>,
+    cn: V<N>,
+    cs: V<N>,
 }
 
 /// A step of the lanes with the law's conventions chosen once per run: `CUT` the tension
@@ -240,6 +249,7 @@ pub struct Lanes<const N: usize> {
     /// How many of them were given (the rest are copies, never read).
     given: usize,
     c: Constants,
+    grain: Grain<N>,
     law: LinearCoulomb,
     step: StepFn<N>,
     position: V3<N>,
@@ -260,6 +270,13 @@ pub struct Lanes<const N: usize> {
     listed: [usize; N],
     /// Lanes whose engine has external forces (the others never add one).
     forced: M<N>,
+    /// Lane by lane, the plane walls of the lane's engine (point, unit normal); a lane with
+    /// fewer has planes that never touch in the rest.
+    walls: Vec<(V3<N>, V3<N>)>,
+    /// Lanes whose engine has walls.
+    walled: M<N>,
+    /// Lanes whose grain touched a wall at the last step (a step of the engine's own).
+    on_wall: [bool; N],
     /// Lanes whose one external force is a rectangular pulse on the grain, and its start (s,
     /// engine time), amplitude (N), duration (s) and direction: such a lane's forcing is
     /// evaluated here, side by side, away from the pulse's two ends.
@@ -280,8 +297,14 @@ pub struct Lanes<const N: usize> {
 fn refusal(e: &mut Engine<LinearCoulomb>) -> Option<&'static str> {
     let why = if e.bodies.len() != 1 {
         "not one mobile sphere"
-    } else if !e.contacts.bed.walls.is_empty() {
-        "walls"
+    } else if e
+        .contacts
+        .bed
+        .walls
+        .iter()
+        .any(|w| !matches!(w, crate::Wall::Plane(_)))
+    {
+        "a wall of another shape than a plane"
     } else if e.integrator.scheme != Scheme::VelocityVerlet {
         "not velocity Verlet"
     } else if e.energy.mode == EnergyMode::Account {
@@ -300,25 +323,18 @@ fn refusal(e: &mut Engine<LinearCoulomb>) -> Option<&'static str> {
     Some(why)
 }
 
-/// Whether `e` steps as `e0` does: the same bed, law, step, grain, skin and energy mode.
+/// Whether `e` steps as `e0` does: the same law, gravity and energy mode (the bed, the grain,
+/// the step and the skin are each lane's own).
 fn alike(e: &Engine<LinearCoulomb>, e0: &Engine<LinearCoulomb>) -> bool {
-    e.law == e0.law
-        && std::sync::Arc::ptr_eq(&e.contacts.bed.bed, &e0.contacts.bed.bed)
-        && e.dt().to_bits() == e0.dt().to_bits()
-        && e.gravity == e0.gravity
-        && e.bodies.radius[0] == e0.bodies.radius[0]
-        && e.bodies.inv_mass[0] == e0.bodies.inv_mass[0]
-        && e.bodies.inv_inertia[0] == e0.bodies.inv_inertia[0]
-        && e.contacts.skin() == e0.contacts.skin()
-        && e.energy.mode == e0.energy.mode
+    e.law == e0.law && e.gravity == e0.gravity && e.energy.mode == e0.energy.mode
 }
 
-/// Another bed, law, step, grain, skin or energy mode than the lanes'.
-const UNLIKE: &str = "another bed, law, step, grain, skin or energy mode than the lanes'";
+/// Another law, gravity or energy mode than the lanes'.
+const UNLIKE: &str = "another law, gravity or energy mode than the lanes'";
 
 impl<const N: usize> Lanes<N> {
-    /// The lanes of up to `N` engines, each with one mobile sphere on the same bed under the
-    /// same law and step (what differs is their forcing and their state). Lanes past the
+    /// The lanes of up to `N` engines, each with one mobile sphere under the same law and
+    /// gravity (their forcing, state, bed, grain and step are each their own). Lanes past the
     /// engines given step copies of the last, never read.
     pub fn new(mut engines: Vec<Engine<LinearCoulomb>>) -> Result<Self, Unsupported> {
         if engines.is_empty() || engines.len() > N {
@@ -342,20 +358,11 @@ impl<const N: usize> Lanes<N> {
         }
         let e0 = &engines[0];
         let law = e0.law;
-        let inv_mass = e0.bodies.inv_mass[0];
-        let (cn, cs) = law.coefficients(PairMasses::against_fixed(inv_mass));
         let c = Constants {
-            dt: e0.dt(),
             gravity: e0.gravity,
-            radius: e0.bodies.radius[0],
-            inv_mass,
-            inv_inertia: e0.bodies.inv_inertia[0],
-            skin: e0.contacts.skin(),
             kn: law.normal.stiffness(),
             ks: law.tangential.stiffness(),
             mu: law.tangential.friction(),
-            cn,
-            cs,
             guard: e0.energy.mode == EnergyMode::Guard,
         };
         let cut = law.normal.tension() == Tension::CutOff;
@@ -375,6 +382,15 @@ impl<const N: usize> Lanes<N> {
             engines,
             given,
             c,
+            grain: Grain {
+                dt: V::splat(0.0),
+                radius: V::splat(0.0),
+                inv_mass: V::splat(0.0),
+                inv_inertia: V::splat(0.0),
+                skin: V::splat(0.0),
+                cn: V::splat(0.0),
+                cs: V::splat(0.0),
+            },
             law,
             step,
             position: V3::zero(),
@@ -391,6 +407,9 @@ impl<const N: usize> Lanes<N> {
             slots: vec![],
             listed: [0; N],
             forced: M::splat(false),
+            walls: vec![],
+            walled: M::splat(false),
+            on_wall: [false; N],
             pulsed: M::splat(false),
             pulse: Pulse {
                 start: V::splat(0.0),
@@ -429,6 +448,35 @@ impl<const N: usize> Lanes<N> {
         self.time.0[l] = e.time;
         self.steps[l] = e.steps;
         self.forced.0[l] = mask(!e.forcing.forces.is_empty());
+        let planes = &e.contacts.bed.walls;
+        if planes.len() > self.walls.len() {
+            // Below its plane by an infinite distance: never touched.
+            let never = (
+                V3::splat(DVec3::new(0.0, 0.0, f64::NEG_INFINITY)),
+                V3::splat(DVec3::Z),
+            );
+            self.walls.resize(planes.len(), never);
+        }
+        for (k, slot) in self.walls.iter_mut().enumerate() {
+            let (point, normal) = match planes.get(k) {
+                Some(crate::Wall::Plane(p)) => (p.point, p.normal),
+                _ => (DVec3::new(0.0, 0.0, f64::NEG_INFINITY), DVec3::Z),
+            };
+            slot.0.set(l, point);
+            slot.1.set(l, normal);
+        }
+        self.walled.0[l] = mask(!planes.is_empty());
+        self.on_wall[l] = e.contacts.bed.touches_a_wall(0);
+        let g = &mut self.grain;
+        let inv_mass = b.inv_mass[0];
+        let (cn, cs) = e.law.coefficients(PairMasses::against_fixed(inv_mass));
+        g.dt.0[l] = e.dt();
+        g.radius.0[l] = b.radius[0];
+        g.inv_mass.0[l] = inv_mass;
+        g.inv_inertia.0[l] = b.inv_inertia[0];
+        g.skin.0[l] = e.contacts.skin();
+        g.cn.0[l] = cn;
+        g.cs.0[l] = cs;
         let pulse = match e.forcing.forces.as_slice() {
             [f] if f.body == 0 => match f.history {
                 History::Pulse {
@@ -536,7 +584,63 @@ impl<const N: usize> Lanes<N> {
                 return failed;
             }
         }
-        (self.step)(self, active)
+        self.step_all(active)
+    }
+
+    /// One step of the lanes (see [`Lanes::step`]): first, the lanes whose grain touches a
+    /// wall after this step's drift, or touched one at the last, by their engines' own step
+    /// (the lanes have no wall contacts of their own); the others side by side.
+    fn step_all(&mut self, active: M<N>) -> M<N> {
+        let alone = if self.walled.and(active).any() {
+            self.near_walls(active)
+        } else {
+            M::splat(false)
+        };
+        if !alone.any() {
+            return (self.step)(self, active);
+        }
+        let results: [Option<Result<(), DemError>>; N] = std::array::from_fn(|l| {
+            alone.at(l).then(|| {
+                self.store(l);
+                self.engines[l].step()
+            })
+        });
+        let mut failed = (self.step)(self, active.and(alone.not()));
+        for (l, result) in results.into_iter().enumerate() {
+            if let Some(result) = result {
+                self.load(l);
+                self.errors[l] = result.err();
+                failed.0[l] = mask(self.errors[l].is_some());
+            }
+        }
+        failed
+    }
+
+    /// The `active` walled lanes whose grain, drifted as this step will drift it, touches one
+    /// of its walls (the engine's own test, `Wall::contact`: the overlap positive), or whose
+    /// grain touched one at the last step (its contact must close in the engine).
+    #[cold]
+    #[inline(never)]
+    fn near_walls(&self, active: M<N>) -> M<N> {
+        let g = &self.grain;
+        M(std::array::from_fn(|l| {
+            if !(active.at(l) && self.walled.at(l)) {
+                return 0;
+            }
+            if self.on_wall[l] {
+                return u64::MAX;
+            }
+            // The kick and drift of `step_lanes`, operation for operation.
+            let kick = 0.5 * g.dt.0[l];
+            let v = self.velocity.get(l)
+                + kick * (self.force.get(l) * g.inv_mass.0[l] + self.c.gravity);
+            let p = self.position.get(l) + g.dt.0[l] * v;
+            let touches = self.walls.iter().any(|(point, normal)| {
+                let overlap = g.radius.0[l] - (p - point.get(l)).dot(normal.get(l));
+                overlap > 0.0
+            });
+            mask(touches)
+        }))
     }
 
     /// Lane `l`'s error from the last step that failed it, taken.
@@ -665,8 +769,8 @@ impl<T> std::fmt::Debug for Running<T> {
 }
 
 impl<T, const N: usize> Trials<T, N> {
-    /// Empty lanes for runs of engines like `template` (the same bed, law, step, grain, skin
-    /// and energy mode; see the module's documentation for what the lanes step).
+    /// Empty lanes for runs of engines like `template` (the same law, gravity and energy mode;
+    /// see the module's documentation for what the lanes step).
     pub fn new(template: Engine<LinearCoulomb>) -> Result<Self, Unsupported> {
         let mut lanes = Lanes::<N>::new(vec![template])?;
         lanes.started = true;
@@ -727,7 +831,7 @@ impl<T, const N: usize> Trials<T, N> {
             return Err(refused(why, engine, control, tag));
         }
         let clock = std::time::Instant::now();
-        let dt = self.lanes.c.dt;
+        let dt = engine.dt();
         // As `Engine::run` starts, and its watch made before the engine's first step.
         engine.friction.reset();
         let start = engine.time;
@@ -781,7 +885,7 @@ impl<T, const N: usize> Trials<T, N> {
             if !self.active.any() {
                 break;
             }
-            let failed = (self.lanes.step)(&mut self.lanes, self.active);
+            let failed = self.lanes.step_all(self.active);
             for l in 0..N {
                 if !self.active.at(l) {
                     continue;
@@ -868,20 +972,24 @@ impl<const N: usize> Watched for Lane<'_, N> {
     }
     fn kinetic(&self, _: usize) -> f64 {
         // As `Mechanics::body_kinetic`, operation for operation.
-        let c = &self.lanes.c;
-        0.5 * self.velocity(0).length_squared() / c.inv_mass
-            + 0.5 * self.angular_velocity(0).length_squared() / c.inv_inertia
+        let (g, l) = (&self.lanes.grain, self.l);
+        0.5 * self.velocity(0).length_squared() / g.inv_mass.0[l]
+            + 0.5 * self.angular_velocity(0).length_squared() / g.inv_inertia.0[l]
     }
     fn kinetic_and_stored(&self, _: usize) -> f64 {
         // As `Mechanics::body_energy`: the candidates in list order, each touching one with its
-        // live history (no walls, no mobile pairs here).
+        // live history (no mobile pairs here). A grain on a wall took this step in its engine
+        // (`Lanes::step_all`), whose state is then the lane's: its own sum counts the wall too.
         let (lanes, l) = (self.lanes, self.l);
+        if lanes.on_wall[l] {
+            return lanes.engines[l].kinetic_and_stored(0);
+        }
         let a = Body {
             position: self.position(0),
             velocity: self.velocity(0),
             angular_velocity: self.angular_velocity(0),
-            radius: lanes.c.radius,
-            inv_mass: lanes.c.inv_mass,
+            radius: lanes.grain.radius.0[l],
+            inv_mass: lanes.grain.inv_mass.0[l],
         };
         let mut stored = 0.0;
         for s in &lanes.slots[..lanes.listed[l]] {
@@ -907,11 +1015,11 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
     s: &mut Lanes<N>,
     active: M<N>,
 ) -> M<N> {
-    let c = s.c;
+    let (c, g) = (s.c, s.grain);
     let splat = V::<N>::splat;
-    let (dt, kick) = (splat(c.dt), splat(0.5 * c.dt));
+    let (dt, kick) = (g.dt, 0.5 * g.dt);
     let gravity = V3::splat(c.gravity);
-    let (inv_mass, inv_inertia) = (splat(c.inv_mass), splat(c.inv_inertia));
+    let (inv_mass, inv_inertia) = (g.inv_mass, g.inv_inertia);
     // Kick and drift (`Kick::body`: the loads of the last evaluation, then the drift).
     s.velocity = s
         .velocity
@@ -929,9 +1037,9 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
     let before = s.time;
     s.time = s.time + dt;
     // The candidate lists of lanes that have drifted half the skin since they were made.
-    let half = 0.5 * c.skin;
+    let half = 0.5 * g.skin;
     let moved = s.position.sub(s.listed_at);
-    let relist = moved.dot(moved).gt(splat(half * half)).and(active);
+    let relist = moved.dot(moved).gt(half * half).and(active);
     if relist.any() {
         for l in 0..N {
             if relist.at(l) {
@@ -942,8 +1050,8 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
     // The candidates (`fixed_spheres`, `Kinematics::sphere_fixed_at`, `LinearNormal`,
     // `SpringSlider::step` with `rotate_history_at`), each lane's sum in list order.
     let (p, v, w) = (s.position, s.velocity, s.spin);
-    let ra = splat(c.radius);
-    let (kn, ks, cn, cs) = (c.kn, c.ks, c.cn, c.cs);
+    let ra = g.radius;
+    let (kn, ks, cn, cs) = (c.kn, c.ks, g.cn, g.cs);
     let zero = V3::zero();
     let (mut force, mut torque) = (zero, zero);
     let (mut coincident, mut deep) = (M::splat(false), M::splat(false));
@@ -1008,7 +1116,7 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
         } else {
             trial
         };
-        let dashpot = tangential.scaled(splat(-cs));
+        let dashpot = tangential.scaled(-cs);
         let viscous = if FULL {
             dashpot
         } else {
@@ -1025,7 +1133,7 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
     s.torque = torque;
     // The forcing: a rectangular pulse side by side; any other, and a pulse's two ends, by the
     // lane's engine's own quadrature (hinted, as in its run).
-    let (external, covered) = s.pulse.external(s.time, c.dt);
+    let (external, covered) = s.pulse.external(s.time, dt);
     let covered = covered.and(s.pulsed);
     s.external = covered.select3(external, s.external);
     let alone = s.forced.and(covered.not()).and(active);
@@ -1034,7 +1142,7 @@ fn step_lanes<const N: usize, const CUT: bool, const FULL: bool, const TOTAL: bo
             let e = &mut s.engines[l];
             e.forcing.apply(
                 s.time.0[l],
-                c.dt,
+                g.dt.0[l],
                 Scheme::VelocityVerlet,
                 false,
                 &mut s.scratch,
@@ -1071,9 +1179,9 @@ fn lane_errors<const N: usize>(
     (finite, coincident, deep): (M<N>, M<N>, M<N>),
     before: V<N>,
 ) -> M<N> {
-    let dt = s.c.dt;
     let mut failed = M::splat(false);
     for l in 0..N {
+        let dt = s.grain.dt.0[l];
         s.errors[l] = lane_error(s, active, (finite, coincident, deep), before, dt, l);
         failed.0[l] = mask(s.errors[l].is_some());
     }

@@ -231,35 +231,20 @@ impl ThresholdSpec {
         sink: &Sink,
         dem: Option<&dyn Response>,
     ) -> Result<Vec<Row>, RunnerError> {
-        let pool = dem
-            .and_then(|d| d.lanes())
-            .filter(|_| crate::lanes::enabled());
-        let Some(pool) = pool else {
+        let pool = crate::lanes::LanePool::new();
+        let lanes = dem
+            .filter(|_| crate::lanes::enabled())
+            .and_then(|d| d.in_lanes(&pool));
+        let Some(lanes) = lanes else {
             return self.points_with(ctx, sink, dem);
         };
-        let drivers = rayon::current_num_threads();
         let dem_points = self
             .units()
             .iter()
             .filter(|p| p.engine == Engine::Dem)
             .count();
-        let Ok(searches) = rayon::ThreadPoolBuilder::new()
-            .num_threads(crate::lanes::searchers(drivers, dem_points))
-            .build()
-        else {
-            return self.points_with(ctx, sink, dem);
-        };
-        std::thread::scope(|s| {
-            let running: Vec<_> = (0..drivers).map(|_| s.spawn(|| pool.drive())).collect();
-            let rows = searches.install(|| self.points_with(ctx, sink, Some(&pool)));
-            pool.close();
-            let failed = running.into_iter().any(|d| d.join().is_err());
-            if failed && rows.is_ok() {
-                return Err(RunnerError::Unsupported(
-                    "a DEM lane driver failed after its searches ended".into(),
-                ));
-            }
-            rows
+        crate::lanes::side_by_side(&pool, dem_points, || {
+            self.points_with(ctx, sink, Some(&lanes))
         })
     }
 

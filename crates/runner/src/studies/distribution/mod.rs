@@ -716,17 +716,29 @@ impl DistributionSpec {
             }
         }
         let setup = self.setup(ctx);
-        sink.units(
-            &self.name,
-            &points,
-            |p| self.dem_id(ev, p),
-            |p| {
-                let row = &ev.results[p.bed].rows[p.row];
-                let t = row.critical[p.level * self.f_over_w.len() + p.force].map_or(1.0, |c| c.0);
-                crate::response::SEARCH_TRIALS * ctx.trial_steps(t * ctx.units.t_ff)
-            },
-            |p| self.dem_point(ctx, &setup, ev, p, d),
-        )
+        // Every pocket's searches side by side in one pool's lanes (each trial in its own
+        // pocket's scene), where the law has lanes.
+        let pool = crate::lanes::LanePool::new();
+        let lanes = crate::lanes::enabled() && crate::lanes::law_has_lanes(&ctx.law);
+        let searches = || {
+            sink.units(
+                &self.name,
+                &points,
+                |p| self.dem_id(ev, p),
+                |p| {
+                    let row = &ev.results[p.bed].rows[p.row];
+                    let t =
+                        row.critical[p.level * self.f_over_w.len() + p.force].map_or(1.0, |c| c.0);
+                    crate::response::SEARCH_TRIALS * ctx.trial_steps(t * ctx.units.t_ff)
+                },
+                |p| self.dem_point(ctx, &setup, ev, p, d, lanes.then_some(&pool)),
+            )
+        };
+        if lanes {
+            crate::lanes::side_by_side(&pool, points.len(), searches)
+        } else {
+            searches()
+        }
     }
 
     fn dem_id(&self, ev: &Evaluated, p: &DemPoint) -> Id {
@@ -752,7 +764,8 @@ impl DistributionSpec {
 
     /// One DEM threshold on a sampled pocket: the scene is the scenario's (law, control) with
     /// the seeded bed and the grain placed in that pocket (its chain followed, for the DEM's
-    /// watch); the search starts from the exact model's duration.
+    /// watch); the search starts from the exact model's duration. Its trials go to `pool`'s
+    /// lanes when given and the scene has them.
     fn dem_point(
         &self,
         ctx: &Context,
@@ -760,6 +773,7 @@ impl DistributionSpec {
         ev: &Evaluated,
         p: &DemPoint,
         d: &DemSample,
+        pool: Option<&crate::lanes::LanePool>,
     ) -> Result<Measured, RunnerError> {
         let t0 = Instant::now();
         let row = &ev.results[p.bed].rows[p.row];
@@ -787,8 +801,13 @@ impl DistributionSpec {
             .solve(ctx.pulse, &level, Given::Force(force))
             .expect("the exact model has a solver")?;
         let t = with_response(&pctx, &ctx.law, &ctx.control, |scene| {
+            let lanes = pool.and_then(|p| scene.in_lanes(p));
+            let model: &dyn Response = match &lanes {
+                Some(l) => l,
+                None => scene,
+            };
             threshold(
-                scene,
+                model,
                 ctx.pulse,
                 &level,
                 Given::Force(force),
