@@ -257,6 +257,26 @@ fn studies_run_side_by_side_give_the_rows_of_one_thread_in_study_order() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The rows (wall time left out) of scenario `s` run into a folder of `dir` with
+/// `ENTRAIN_LANES=lanes` on `threads` threads.
+fn with_lanes(s: &Path, dir: &Path, lanes: &str, threads: &str) -> Vec<Vec<String>> {
+    let out_dir = dir.join(format!("out_{lanes}_{threads}"));
+    let done = Command::new(env!("CARGO_BIN_EXE_entrain"))
+        .args([
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--threads", threads])
+        .env("ENTRAIN_LANES", lanes)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs");
+    assert!(done.status.success(), "{}", text(&done.stderr));
+    rows_without_wall(&out_dir.join("results.csv"))
+}
+
 #[test]
 fn threshold_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
     // The DEM's threshold searches side by side in vector lanes (the default) against the same
@@ -272,23 +292,7 @@ fn threshold_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
             )
             .replace("f_over_w: [1.0, 3.0],", "f_over_w: [1.0, 1.5, 3.0, 10.0],")
     });
-    let run = |lanes: &str, threads: &str| {
-        let out_dir = dir.join(format!("out_{lanes}_{threads}"));
-        let done = Command::new(env!("CARGO_BIN_EXE_entrain"))
-            .args([
-                "run",
-                s.to_str().unwrap(),
-                "--out",
-                out_dir.to_str().unwrap(),
-            ])
-            .args(["--quiet", "--threads", threads])
-            .env("ENTRAIN_LANES", lanes)
-            .current_dir(root())
-            .output()
-            .expect("the binary runs");
-        assert!(done.status.success(), "{}", text(&done.stderr));
-        rows_without_wall(&out_dir.join("results.csv"))
-    };
+    let run = |lanes: &str, threads: &str| with_lanes(&s, &dir, lanes, threads);
     let alone = run("off", "2");
     assert_eq!(alone.len(), 37, "{alone:?}");
     assert_eq!(run("on", "2"), alone);
@@ -310,23 +314,7 @@ fn distribution_searches_in_lanes_give_the_rows_of_searches_trial_by_trial() {
         .replace("seeds: 5", "seeds: 2");
     let s = dir.join("s.ron");
     std::fs::write(&s, source).unwrap();
-    let run = |lanes: &str, threads: &str| {
-        let out_dir = dir.join(format!("out_{lanes}_{threads}"));
-        let done = Command::new(env!("CARGO_BIN_EXE_entrain"))
-            .args([
-                "run",
-                s.to_str().unwrap(),
-                "--out",
-                out_dir.to_str().unwrap(),
-            ])
-            .args(["--quiet", "--threads", threads])
-            .env("ENTRAIN_LANES", lanes)
-            .current_dir(root())
-            .output()
-            .expect("the binary runs");
-        assert!(done.status.success(), "{}", text(&done.stderr));
-        rows_without_wall(&out_dir.join("results.csv"))
-    };
+    let run = |lanes: &str, threads: &str| with_lanes(&s, &dir, lanes, threads);
     let alone = run("off", "2");
     let dem = alone
         .iter()

@@ -65,6 +65,17 @@ fn settled(law: LinearCoulomb) -> Scene {
     s
 }
 
+/// A run of 20 free-fall times watched for one pocket of travel (and the stops a search
+/// gives that level).
+fn travel(s: &Scene) -> RunControl {
+    RunControl {
+        duration: 20.0 * s.pivot.free_fall_time(),
+        stops: stops(s, Goal::Pockets(1)),
+        watch: Some(s.watch.clone()),
+        ..RunControl::default()
+    }
+}
+
 /// A trial: (F/W, T/t_ff, goal).
 type Trial = (f64, f64, Goal);
 
@@ -275,13 +286,7 @@ fn spin_and_other_forcings_side_by_side_are_alone_to_the_bit() {
             0.0,
         )]),
     ];
-    let control = RunControl {
-        duration: 20.0 * tf,
-        stops: stops(&s, Goal::Pockets(1)),
-        watch: Some(s.watch.clone()),
-        ..RunControl::default()
-    };
-    let controls = vec![control; engines.len()];
+    let controls = vec![travel(&s); engines.len()];
     let outcomes = compare_runs::<4>(engines.clone(), controls.clone(), "other forcings");
     assert!(outcomes.iter().all(Result::is_ok), "{outcomes:?}");
     compare_runs::<8>(engines, controls.clone(), "other forcings");
@@ -389,13 +394,7 @@ fn trials_with_walls_share_the_lanes_to_the_bit() {
         with_walls(1.5, 1.0, std::slice::from_ref(&close)),
         with_walls(3.0, 0.5, &[floor.clone(), close.clone()]),
     ];
-    let control = RunControl {
-        duration: 20.0 * tf,
-        stops: stops(&s, Goal::Pockets(1)),
-        watch: Some(s.watch.clone()),
-        ..RunControl::default()
-    };
-    let controls = vec![control; engines.len()];
+    let controls = vec![travel(&s); engines.len()];
     let outcomes = compare_runs::<4>(engines.clone(), controls.clone(), "walls");
     let ok: Vec<_> = outcomes.iter().map(|o| o.as_ref().unwrap()).collect();
     // The wall across stops the hard pushes short of the next pocket that the same push
