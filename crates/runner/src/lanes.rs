@@ -102,8 +102,8 @@ pub struct InLanes<'a> {
 
 impl<'a> InLanes<'a> {
     /// `scene`'s searches through `pool`, if the lanes step its trials: the [`LinearCoulomb`]
-    /// law (any of the conventions the lanes take), one grain, no walls, the friction not
-    /// watched. `None` otherwise: its searches then run one trial at a time.
+    /// law (any of the conventions the lanes take), one grain, plane walls only, the friction
+    /// not watched. `None` otherwise: its searches then run one trial at a time.
     pub fn of<L: entrain_contact::ContactLaw>(
         scene: &'a DemScene<L>,
         pool: &'a LanePool,
@@ -114,8 +114,9 @@ impl<'a> InLanes<'a> {
         }
         let mut template = scene.engine.clone();
         template.set_energy(EnergyMode::Guard);
-        // The lanes a driver will make: refused here, the searches run trial by trial.
-        Trials::<(), LANES>::new(template).ok()?;
+        // What a driver's lanes would refuse, refused here (one lane is the same test without
+        // the copies of the template that fill `LANES`): the searches run trial by trial.
+        Trials::<(), 1>::new(template).ok()?;
         Some(Self { scene, pool })
     }
 }

@@ -449,18 +449,16 @@ impl<const N: usize> Lanes<N> {
         self.steps[l] = e.steps;
         self.forced.0[l] = mask(!e.forcing.forces.is_empty());
         let planes = &e.contacts.bed.walls;
+        // Below its plane by an infinite distance: never touched.
+        let never = (DVec3::new(0.0, 0.0, f64::NEG_INFINITY), DVec3::Z);
         if planes.len() > self.walls.len() {
-            // Below its plane by an infinite distance: never touched.
-            let never = (
-                V3::splat(DVec3::new(0.0, 0.0, f64::NEG_INFINITY)),
-                V3::splat(DVec3::Z),
-            );
+            let never = (V3::splat(never.0), V3::splat(never.1));
             self.walls.resize(planes.len(), never);
         }
         for (k, slot) in self.walls.iter_mut().enumerate() {
             let (point, normal) = match planes.get(k) {
                 Some(crate::Wall::Plane(p)) => (p.point, p.normal),
-                _ => (DVec3::new(0.0, 0.0, f64::NEG_INFINITY), DVec3::Z),
+                _ => never,
             };
             slot.0.set(l, point);
             slot.1.set(l, normal);
